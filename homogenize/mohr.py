@@ -19,7 +19,11 @@ Cases (``CASE_*``):
   rule "tangency at or left of sigma_pre" takes the former (``CASE_BELOW``).
 * P on the locus (within ``rtol`` of tau_line = c + sigma_pre tan(phi)): double root,
   tangency at P, s = sigma_pre + tau_pre tan(phi), r = tau_pre / cos(phi) (``CASE_ON``).
-* P above the locus: no circle through P touches the line without crossing it: error.
+* P above the locus by at most ``above_tolerance`` (measurement scatter): the stated fallback
+  (``CASE_ABOVE``) is the circle tangent at P to the locus shifted parallel through P,
+  s = sigma_pre + tau_pre tan(phi), r = tau_pre / cos(phi) (the on-locus formula); it crosses
+  the fitted locus by at most the tolerance, and the result says so through its case.
+* P further above the locus: no circle through P touches the line without crossing it: error.
 """
 from __future__ import annotations
 
@@ -31,6 +35,9 @@ import numpy as np
 CASE_BELOW = "below_locus"
 #: P on the locus: double root, tangency at the preshear point
 CASE_ON = "on_locus"
+#: P above the locus within the tolerance: circle tangent at P to the parallel-shifted locus
+CASE_ABOVE = "above_locus_fallback"
+CASE_CODES = {0: CASE_BELOW, 1: CASE_ON, 2: CASE_ABOVE}
 
 
 @dataclass(frozen=True)
@@ -66,22 +73,24 @@ def locus_gap(centre, radius, cohesion, phi):
     return centre * np.sin(p) + cohesion * np.cos(p) - radius
 
 
-def tangent_circle_arrays(sigma_pre, tau_pre, cohesion, tan_phi, rtol: float = 1e-9):
+def tangent_circle_arrays(sigma_pre, tau_pre, cohesion, tan_phi, rtol: float = 1e-9,
+                          above_tolerance=0.0):
     """Vectorised steady-state circle (module docstring).
 
     Returns
     -------
     centre, radius : arrays [Pa], NaN where no tangent circle reaches P
-    code : int array, 0 = below the locus, 1 = on the locus, -1 = above (unreachable)
+    code : int array, 0 = below the locus, 1 = on the locus, 2 = above within
+        ``above_tolerance`` [Pa] (fallback), -1 = above (unreachable)
     """
-    sp, tp, c, b = np.broadcast_arrays(*(np.asarray(x, dtype=float)
-                                         for x in (sigma_pre, tau_pre, cohesion, tan_phi)))
+    sp, tp, c, b, above = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (
+        sigma_pre, tau_pre, cohesion, tan_phi, above_tolerance)))
     cos = 1.0 / np.sqrt(1.0 + b * b)
     sin = b * cos
     tau_line = c + sp * b
     gap = tau_line - tp
     tol = rtol * np.abs(tau_line)
-    code = np.where(gap > tol, 0, np.where(gap >= -tol, 1, -1))
+    code = np.where(gap > tol, 0, np.where(gap >= -tol, 1, np.where(gap >= -above, 2, -1)))
     B = sp + c * sin * cos
     C = sp * sp + tp * tp - (c * cos) ** 2
     disc = np.maximum(B * B - cos * cos * C, 0.0)
@@ -94,34 +103,40 @@ def tangent_circle_arrays(sigma_pre, tau_pre, cohesion, tan_phi, rtol: float = 1
     left_small = sig_t(small) <= sp + tol
     s_below = np.where(left_small, small, np.where(sig_t(large) <= sp + tol, large, np.nan))
     s_on = sp + tp * b
-    centre = np.where(code == 0, s_below, np.where(code == 1, s_on, np.nan))
-    radius = centre * sin + c * cos
+    centre = np.where(code == 0, s_below, np.where(code >= 1, s_on, np.nan))
+    # the fallback circle touches the locus shifted through P: radius tau_pre / cos(phi)
+    radius = np.where(code == 2, tp / cos, centre * sin + c * cos)
     return centre, radius, code
 
 
 def steady_state_circle(sigma_pre: float, tau_pre: float, cohesion: float, phi: float,
-                        rtol: float = 1e-9) -> tuple[MohrCircle, str]:
+                        rtol: float = 1e-9, above_tolerance: float = 0.0
+                        ) -> tuple[MohrCircle, str]:
     """Circle through the preshear point tangent to the locus, and the case that applied.
 
     Parameters
     ----------
     sigma_pre, tau_pre : preshear point [Pa]; cohesion c [Pa]; phi [deg]
     rtol : relative tolerance on tau for "P on the locus"
+    above_tolerance : how far [Pa] P may lie above the locus and still get the fallback circle
 
     Raises
     ------
-    ValueError when P lies above the locus (no tangent circle can pass through it).
+    ValueError when P lies above the locus by more than ``above_tolerance`` (no tangent circle
+    can pass through it).
     """
     b = np.tan(np.radians(phi))
-    s, r, code = (float(x) for x in tangent_circle_arrays(sigma_pre, tau_pre, cohesion, b, rtol))
+    s, r, code = (float(x) for x in tangent_circle_arrays(sigma_pre, tau_pre, cohesion, b, rtol,
+                                                          above_tolerance))
     if code == -1:
         tau_line = cohesion + sigma_pre * b
         raise ValueError(
             f"preshear = ({sigma_pre!r}, {tau_pre!r}) Pa lies above the linearised yield locus "
             f"(tau = {tau_line!r} Pa there): no Mohr circle through it can touch the locus without "
-            f"crossing it; allowed: tau_pre <= c + sigma_pre tan(phi_lin) = {tau_line!r} Pa "
-            f"(check the shear points or the preshear measurement)")
+            f"crossing it; allowed: tau_pre <= c + sigma_pre tan(phi_lin) + tolerance = "
+            f"{tau_line + above_tolerance!r} Pa (check the shear points or the preshear "
+            f"measurement)")
     if not np.isfinite(s):  # cannot happen for tau_pre >= 0 (see module docstring)
         raise ValueError(f"preshear = ({sigma_pre!r}, {tau_pre!r}) Pa: no tangent circle has its "
                          f"tangency at or left of sigma_pre; allowed: 0 <= tau_pre")
-    return MohrCircle(centre=s, radius=r), (CASE_BELOW if code == 0 else CASE_ON)
+    return MohrCircle(centre=s, radius=r), CASE_CODES[int(code)]

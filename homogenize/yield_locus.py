@@ -178,13 +178,24 @@ def _check_locus(c, b, where="shear_points"):
 
 
 # ----------------------------------------------------------------------------- core
-def _values(sigma_pre, tau_pre, c, b):
+def _prediction_margin(sig, tau, c, b, sigma_pre):
+    """2 x the standard error of the fitted line at sigma_pre [Pa] (0 with two points)."""
+    n = sig.size
+    if n < 3:
+        return 0.0
+    residual = tau - (c + b * sig)
+    spread = np.sum((sig - sig.mean()) ** 2)
+    s_res = np.sqrt(residual @ residual / (n - 2))
+    return float(2.0 * s_res * np.sqrt(1.0 / n + (sigma_pre - sig.mean()) ** 2 / spread))
+
+
+def _values(sigma_pre, tau_pre, c, b, above=0.0):
     """Vectorised derived quantities; NaN where the locus or the circle is invalid."""
     c, b = np.asarray(c, dtype=float), np.asarray(b, dtype=float)
     phi = np.degrees(np.arctan(b))
     ok = (phi > 0) & (phi < 90) & (c >= 0)
     sc = np.where(ok, unconfined_yield_strength(c, phi), np.nan)
-    s, r, code = tangent_circle_arrays(sigma_pre, tau_pre, c, b)
+    s, r, code = tangent_circle_arrays(sigma_pre, tau_pre, c, b, above_tolerance=above)
     ok &= (code >= 0) & (s - r > 0)
     s1 = np.where(ok, s + r, np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -193,7 +204,7 @@ def _values(sigma_pre, tau_pre, c, b):
             "sigma_c": sc, "sigma_1": s1, "ffc": ffc}
 
 
-def _t_intervals(sig, tau, c, b, sp, tp, confidence):
+def _t_intervals(sig, tau, c, b, sp, tp, confidence, above=0.0):
     n = sig.size
     if n < 3:
         return {k: None for k in ("cohesion", "phi_lin", "sigma_c", "sigma_1", "ffc")}, None
@@ -210,8 +221,8 @@ def _t_intervals(sig, tau, c, b, sp, tp, confidence):
     c_lo = c - hc if c - hc >= 0 else c  # one-sided at c = 0 (c < 0 is not a valid locus)
     cs = np.array([c + hc, c_lo, c, c])
     bs = np.array([b, b, b + hb, b - hb])
-    vals = _values(sp, tp, cs, bs)
-    base = _values(sp, tp, c, b)
+    vals = _values(sp, tp, cs, bs, above)
+    base = _values(sp, tp, c, b, above)
     for key in ("sigma_c", "sigma_1", "ffc"):
         v = vals[key]
         with np.errstate(invalid="ignore"):
@@ -250,7 +261,8 @@ def _check_replicates(name, samples):
     return a
 
 
-def _bootstrap_intervals(sig, replicates, sp, tp, preshear_replicates, confidence, n_boot, seed):
+def _bootstrap_intervals(sig, replicates, sp, tp, preshear_replicates, confidence, n_boot, seed,
+                         above=0.0):
     n = sig.size
     if not isinstance(replicates, list | tuple) or len(replicates) != n:
         length = len(replicates) if hasattr(replicates, "__len__") else replicates
@@ -265,7 +277,7 @@ def _bootstrap_intervals(sig, replicates, sp, tp, preshear_replicates, confidenc
     xm = sig - sig.mean()
     b = xm @ (taus - taus.mean(axis=0)) / (xm @ xm)
     c = taus.mean(axis=0) - b * sig.mean()
-    vals = _values(sp, tps, c, b)
+    vals = _values(sp, tps, c, b, above)
     valid = np.isfinite(vals["sigma_1"])
     failed = int(n_boot - valid.sum())
     alpha = 100 * (1 - confidence) / 2
@@ -280,7 +292,7 @@ def _bootstrap_intervals(sig, replicates, sp, tp, preshear_replicates, confidenc
 
 def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, replicates=None,
              preshear_replicates=None, confidence: float = 0.95, n_bootstrap: int = 2000,
-             seed: int = 0) -> YieldLocus:
+             seed: int = 0, above_tolerance: float | None = None) -> YieldLocus:
     """Evaluate one yield locus (module docstring for the equations and intervals).
 
     Parameters
@@ -292,6 +304,9 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
     replicates : optional list (one per shear point) of tau samples [Pa] for bootstrap intervals
     preshear_replicates : optional tau_pre samples [Pa]
     confidence : 0 < confidence < 1; n_bootstrap >= 100; seed : bootstrap RNG seed
+    above_tolerance : how far [Pa] the preshear point may lie above the fitted locus and still
+        get the stated fallback circle (case ``above_locus_fallback``, see ``mohr``); default:
+        twice the standard error of the fitted line at sigma_pre (0 for two shear points)
 
     Returns
     -------
@@ -301,7 +316,8 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
     ------
     ValueError naming the parameter, value and allowed range (fewer than two shear
     points, sigma above sigma_pre, negative or non-finite stresses, phi_lin outside
-    (0, 90) deg, negative cohesion, a preshear point above the locus, a preshear
+    (0, 90) deg, negative cohesion, a preshear point above the locus by more than
+    ``above_tolerance``, a preshear
     circle reaching into tension, bad replicates).
     """
     sp, tp = _check_preshear(preshear)
@@ -314,7 +330,12 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
     if -C_ROUNDOFF * tau.max() <= c < 0:  # round-off of an exactly cohesionless locus
         c = 0.0
     phi = _check_locus(c, b)
-    circle, case = steady_state_circle(sp, tp, c, phi)
+    if above_tolerance is None:
+        above_tolerance = _prediction_margin(sig, tau, c, b, sp)
+    elif not (np.isfinite(above_tolerance) and above_tolerance >= 0):
+        fail("above_tolerance", above_tolerance, ">= 0 Pa")
+    above_tolerance = float(above_tolerance)
+    circle, case = steady_state_circle(sp, tp, c, phi, above_tolerance=above_tolerance)
     if circle.sigma_2 <= 0:
         fail("preshear", (sp, tp),
              f"a steady-state circle with sigma_2 > 0 (here sigma_2 = {circle.sigma_2!r} Pa)",
@@ -329,14 +350,14 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
     sigma_c = float(unconfined_yield_strength(c, phi))
     ffc = circle.sigma_1 / sigma_c if sigma_c > 0 else float("inf")
 
-    intervals, s_res = _t_intervals(sig, tau, c, b, sp, tp, confidence)
+    intervals, s_res = _t_intervals(sig, tau, c, b, sp, tp, confidence, above_tolerance)
     method = ("t-based (Student t, n - 2 dof) for c and phi_lin; delta method for sigma_c, sigma_1, ffc"
               if pts.shape[0] >= 3 else "none: two shear points leave no scatter to estimate")
     if replicates is not None:
         if int(n_bootstrap) < 100:
             fail("n_bootstrap", n_bootstrap, ">= 100")
         intervals, method = _bootstrap_intervals(sig, replicates, sp, tp, preshear_replicates,
-                                                 confidence, int(n_bootstrap), seed)
+                                                 confidence, int(n_bootstrap), seed, above_tolerance)
     elif preshear_replicates is not None:
         fail("preshear_replicates", "given without replicates", "pass replicates for the shear points too")
 

@@ -290,3 +290,54 @@ def test_invalid_input_gives_clear_error(preshear, points, kwargs, match):
 def test_other_invalid_inputs(func, args, match):
     with pytest.raises(ValueError, match=match):
         func(*args)
+
+
+def test_preshear_slightly_above_the_locus_takes_the_stated_fallback():
+    """Scatter can put the preshear point just above the fitted locus: within twice the line's
+    standard error at sigma_pre the circle tangent at P to the parallel-shifted locus is used
+    (case above_locus_fallback); further above, the error says no circle can reach P."""
+    c, phi = 1000.0, 30.0
+    b = math.tan(math.radians(phi))
+    sig = np.array([1500.0, 3000.0, 4500.0, 6000.0])
+    tau = c + b * sig + np.array([40.0, -60.0, 55.0, -35.0])  # scatter about the line
+    fit_b, fit_c = np.polyfit(sig, tau, 1)
+    sp = 8000.0
+    line = fit_c + fit_b * sp
+    margin = 2 * np.sqrt(np.sum((tau - fit_c - fit_b * sig) ** 2) / 2) * np.sqrt(
+        1 / 4 + (sp - sig.mean()) ** 2 / np.sum((sig - sig.mean()) ** 2))
+    loc = evaluate((sp, line + 0.5 * margin), list(zip(sig, tau)))
+    assert loc.case == mohr.CASE_ABOVE
+    phi_fit = math.degrees(math.atan(fit_b))
+    tp = line + 0.5 * margin
+    assert loc.mohr_centre == pytest.approx(sp + tp * fit_b, rel=RTOL, abs=0)
+    assert loc.mohr_radius == pytest.approx(tp / math.cos(math.radians(phi_fit)), rel=RTOL, abs=0)
+    with pytest.raises(ValueError, match="lies above the linearised yield locus"):
+        evaluate((sp, line + 1.5 * margin), list(zip(sig, tau)))
+    # an explicit tolerance overrides the default
+    assert evaluate((sp, line + 1.5 * margin), list(zip(sig, tau)),
+                    above_tolerance=2 * margin).case == mohr.CASE_ABOVE
+
+
+def test_bootstrap_intervals_cover_the_truth_at_the_nominal_rate():
+    """Synthetic noisy yield-locus data: 5 shear points, each the mean of 20 time windows with
+    normal scatter of 150 Pa. Over 300 seeds the 95 % percentile-bootstrap intervals of c and
+    phi_lin must cover the truth within 3 binomial standard deviations (3.8 points) of 95 %,
+    less the known small-sample shrinkage of the bootstrap of a mean ((m - 1)/m in variance:
+    0.5 points at m = 20), so the accepted band is [0.907, 0.988]."""
+    c, phi = 1130.0, 20.0
+    b = math.tan(math.radians(phi))
+    sig = np.array([800.0, 1500.0, 2200.0, 2900.0, 3600.0])
+    sp = 4500.0
+    tp = c + b * sp - 400.0
+    seeds, windows, scatter = 300, 20, 150.0
+    hits = np.zeros(2)
+    for seed in range(seeds):
+        rng = np.random.default_rng(seed)
+        samples = [c + b * s + scatter * rng.standard_normal(windows) for s in sig]
+        points = [(s, float(x.mean())) for s, x in zip(sig, samples)]
+        loc = evaluate((sp, tp), points, replicates=samples, n_bootstrap=400, seed=seed)
+        hits += [loc.cohesion_interval[0] <= c <= loc.cohesion_interval[1],
+                 loc.phi_lin_interval[0] <= phi <= loc.phi_lin_interval[1]]
+    coverage = hits / seeds
+    tolerance = 3 * math.sqrt(0.95 * 0.05 / seeds)
+    assert np.all(coverage >= 0.95 - tolerance - 0.005) and np.all(coverage <= 0.95 + tolerance), coverage
