@@ -41,7 +41,7 @@ def _leverage(x, w):
     return np.minimum(w * (1.0 / s + (x - mean) ** 2 / spread), 1.0 - 1e-9)
 
 
-def _variance_coefficients(m, r2, omega):
+def variance_coefficients(m, r2, omega):
     """c0 + c1 m fitted to r2 per replicate by weighted least squares with c0, c1 >= 0.
 
     ``omega`` = 1 / v_previous^2: a squared Gaussian residual has variance 2 sigma^4, so these
@@ -80,7 +80,7 @@ def fgls_line(x, y):
         mu = coefficients[:, :1] + coefficients[:, 1:] * x
         # squared residuals are shrunk by (1 - h_i) at high-leverage points: undo it
         corrected = (y - mu) ** 2 / (1.0 - _leverage(x, weights))
-        c0, c1 = _variance_coefficients(mu * mu, corrected, omega)
+        c0, c1 = variance_coefficients(mu * mu, corrected, omega)
         variance = c0[:, None] + c1[:, None] * mu * mu
         floor = 1e-6 * np.maximum(((y - mu) ** 2).mean(axis=1), np.finfo(float).tiny)
         variance = np.maximum(variance, floor[:, None])

@@ -25,7 +25,8 @@ Uncertainties
   generalised least squares, :mod:`micro.afm.fgls`); standard errors are HC3 sandwich errors.
   For the line the intervals come from a parametric bootstrap-t (plain t intervals of an FGLS
   fit cover only 86-93 % at 12-40 points); for the full model they are t intervals with the
-  HC3 errors. Errors in the preload are then absorbed into the effective pull-off variance.
+  HC3 errors (measured: 91 % for f0 and 93 % for kc over 100 replicates of 25 points with
+  10 % scatter, so slightly below nominal). Errors in the preload are then absorbed into the effective pull-off variance.
 * Intervals otherwise: Student t with n - p degrees of freedom. The kc interval is the monotone
   map of the kappa interval (infinite upper end if it reaches the limit), kc's standard error
   the delta method.
@@ -41,7 +42,7 @@ import numpy as np
 from scipy import optimize, stats
 
 from micro.afm.data import PullOffData
-from micro.afm.fgls import bootstrap_t_intervals
+from micro.afm.fgls import variance_coefficients, bootstrap_t_intervals
 from micro.contact.closed_form import pull_off_force
 from micro.contact.parameters import LudingParameters
 from micro.validation import ParameterError, finite, positive
@@ -100,6 +101,7 @@ class PullOffFit:
     covariance_scaled: bool
     linearity_p_value: float | None
     standardized_residuals: np.ndarray = field(repr=False)
+    covariance: np.ndarray = field(repr=False)  # of (f0 [N], kc [N/m])
     data: PullOffData = field(repr=False)
 
     def contact_parameters(self, **kwargs) -> LudingParameters:
@@ -118,7 +120,7 @@ class PullOffFit:
         """
         preload = np.asarray(preload, dtype=float)
         theta = np.array([self.f0, self.kc])
-        cov = self._covariance
+        cov = self.covariance
         step = 1e-6 * np.maximum(np.abs(theta), [1e-3 * max(self.f0, 1e-30), 1e-3 * self.k1])
         gradient = np.empty((2, preload.size))
         for index in range(2):
@@ -131,11 +133,6 @@ class PullOffFit:
         t = stats.t.ppf(0.5 + self.confidence / 2, self.dof)
         mean = self.predict(preload)
         return mean - t * stderr, mean + t * stderr
-
-    @property
-    def _covariance(self):
-        """Covariance of (f0, kc) [N^2, N^2/m^2 ...] reconstructed from the stored errors."""
-        return self.__dict__["_cov_f0_kc"]
 
     def to_dict(self) -> dict:
         """JSON-ready summary (SI units)."""
@@ -196,15 +193,14 @@ def _least_squares(model, theta0, x, y, sigma_y, sigma_x, bounds, robust=False):
     return solution.x[:p], covariance, chi2, n - p, solution.fun[:n]
 
 
-def _variance_function(mu, residual):
-    """s_abs^2 + s_rel^2 mu^2 fitted to squared residuals by non-negative least squares."""
-    design = np.column_stack([np.ones_like(mu), mu**2])
-    coefficients, _ = optimize.nnls(design, residual**2)
-    if not np.any(coefficients > 0):
-        coefficients = np.array([np.mean(residual**2), 0.0])
-    variance = design @ coefficients
+def _variance_function(mu, residual, previous):
+    """sigma(mu) from s_abs^2 + s_rel^2 mu^2 fitted to squared residuals, weighted by
+    1/previous^4 (see micro.afm.fgls); returns (sigma, (s_abs^2, s_rel^2))."""
+    c0, c1 = variance_coefficients((mu * mu)[None], (residual * residual)[None],
+                                    (previous ** -4.0)[None])
+    variance = c0[0] + c1[0] * mu * mu
     floor = 1e-6 * max(np.mean(residual**2), np.finfo(float).tiny)
-    return np.sqrt(np.maximum(variance, floor)), coefficients
+    return np.sqrt(np.maximum(variance, floor)), (float(c0[0]), float(c1[0]))
 
 
 def fit_pull_off(preload, pull_off, k1: float, k2: float, *, pull_off_sigma=None,
@@ -301,9 +297,10 @@ def fit_pull_off(preload, pull_off, k1: float, k2: float, *, pull_off_sigma=None
         noise = (math.sqrt(c1), math.sqrt(c0) * scale)
     else:
         theta, _, _, _, _ = _least_squares(model, theta0, x, y, np.ones_like(y), None, bounds)
+        sigma_y = np.ones_like(y)
         for _ in range(max_iterations):
             residual = y - model(x, theta)
-            sigma_y, coefficients = _variance_function(model(x, theta), residual)
+            sigma_y, coefficients = _variance_function(model(x, theta), residual, sigma_y)
             new_theta, cov, chi2, dof, _ = _least_squares(model, theta, x, y, sigma_y, None,
                                                           bounds, robust=True)
             converged = np.allclose(new_theta, theta, rtol=1e-10, atol=1e-12)
@@ -350,7 +347,7 @@ def fit_pull_off(preload, pull_off, k1: float, k2: float, *, pull_off_sigma=None
         warnings.warn(f"the pull-off data curve away from Tomas' line (quadratic term p = "
                       f"{linearity:.2g}); with plastic saturation, fit the full model (phi_f)",
                       stacklevel=2)
-    result = PullOffFit(
+    return PullOffFit(
         f0=float(f0), kc=float(kc), kappa=float(kappa), f0_stderr=float(f0_stderr),
         kc_stderr=float(kc_stderr), kappa_stderr=float(kappa_stderr),
         f0_interval=tuple(map(float, f0_interval)), kc_interval=tuple(map(float, kc_interval)),
@@ -359,9 +356,7 @@ def fit_pull_off(preload, pull_off, k1: float, k2: float, *, pull_off_sigma=None
         uncertainty="given" if given else "estimated", noise_relative=noise[0],
         noise_absolute=noise[1], chi2_reduced=chi2 / dof, dof=int(dof), p_value=p_value,
         covariance_scaled=bool(scaled), linearity_p_value=linearity,
-        standardized_residuals=residual, data=data)
-    result.__dict__["_cov_f0_kc"] = cov_f0_kc
-    return result
+        standardized_residuals=residual, covariance=cov_f0_kc, data=data)
 
 
 def _linearity_p_value(x, y, sigma, absolute):

@@ -78,6 +78,12 @@ def test_full_model_with_plastic_flow_limit():
         hits += [covered(fit.f0_interval, PLASTIC.f0), covered(fit.kc_interval, PLASTIC.kc)]
     assert fit.model == "luding-full"
     assert np.all(np.abs(hits / replicates - 0.95) <= binomial_tolerance(replicates)), hits
+    # without uncertainties (FGLS + HC3 t intervals): the estimates lie within 4 standard errors
+    unweighted = synthetic_pull_off(PLASTIC, preload, NoiseModel(0.1, 5e-10), seed=99, a12=A12)
+    fit = fit_pull_off(unweighted, None, PLASTIC.k1, PLASTIC.k2, phi_f=PLASTIC.phi_f, a12=A12)
+    assert fit.uncertainty == "estimated" and fit.noise_relative == pytest.approx(0.1, rel=0.5)
+    assert abs(fit.kc - PLASTIC.kc) <= 4 * fit.kc_stderr
+    assert abs(fit.f0 - PLASTIC.f0) <= 4 * fit.f0_stderr
     # noise free: exact recovery of both parameters
     exact_data = synthetic_pull_off(PLASTIC, preload, NoiseModel(0, 0), seed=0, a12=A12)
     exact = fit_pull_off(exact_data.preload, exact_data.pull_off, PLASTIC.k1, PLASTIC.k2,
