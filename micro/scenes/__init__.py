@@ -1,0 +1,1 @@
+"""Shear-test scenes on the DEM engine and the protocol that runs them."""
