@@ -39,7 +39,8 @@ def bond_number(fit, sigma: float, diameter: float, thickness: float) -> dict:
 def plot(fit, path, title):
     data = fit.data
     nano = 1e9
-    figure, axis = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
+    figure, (axis, log_axis) = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True,
+                                            gridspec_kw={"width_ratios": [1.4, 1]})
     axis.errorbar(data.preload * nano, data.pull_off * nano,
                   xerr=None if data.preload_sigma is None else data.preload_sigma * nano,
                   yerr=None if data.pull_off_sigma is None else data.pull_off_sigma * nano,
@@ -62,6 +63,23 @@ def plot(fit, path, title):
     axis.set_ylabel("pull-off force $|f_{pull}|$ [nN]")
     axis.set_title(title, fontsize=10)
     axis.legend(loc="lower right", fontsize=8)
+    # log-log view: the intercept (1 + kappa) f0 shows at small preloads
+    log_preload = np.geomspace(0.3 * data.preload.min(), 1.5 * data.preload.max(), 200)
+    log_low, log_high = fit.band(log_preload)
+    log_axis.errorbar(data.preload * nano, data.pull_off * nano,
+                      yerr=None if data.pull_off_sigma is None else data.pull_off_sigma * nano,
+                      fmt="o", ms=3, capsize=2, color="0.2")
+    log_axis.fill_between(log_preload * nano, np.maximum(log_low, 1e-30) * nano,
+                          log_high * nano, color="C0", alpha=0.25)
+    log_axis.plot(log_preload * nano, fit.predict(log_preload) * nano, color="C0")
+    log_axis.axhline((1 + fit.kappa) * fit.f0 * nano, color="C1", ls="--", lw=0.8,
+                     label=r"$(1+\kappa) f_0$ (zero preload)")
+    log_axis.set_xscale("log")
+    log_axis.set_yscale("log")
+    log_axis.set_xlabel("preload $F_N$ [nN]")
+    log_axis.set_ylabel("pull-off force $|f_{pull}|$ [nN]")
+    log_axis.set_title("log-log view", fontsize=10)
+    log_axis.legend(loc="upper left", fontsize=8)
     figure.savefig(path, dpi=130)
     plt.close(figure)
 
