@@ -1,0 +1,213 @@
+"""DEM throughput benchmark: a dense polydisperse packing under slow Lees-Edwards shear.
+
+    python -m micro.bench --particles 2000 --steps 2000 [--threads T] [--effects full]
+                          [--lammps] [--effect-table]
+
+Packing: area fraction 0.84 (``--phi``), diameters 3 +- 0.5 um uniform, TiO2 density, L_z = d;
+Table 1 cohesive model (k1 = 1e8, k2 = 2e8, kc = 2e8 N/m, f0 = 5 nN, mu = 0.5, k_t = 2/7 k1,
+e = 0.5) scaled by 1e-6 (kappa_s ~ 1e4 at 3 kPa); shear rate from I = 1e-3 at 3 kPa.
+``--effects``: ``full`` (Luding + adhesion + plasticity + friction + rotation + damping),
+``lammps`` (linear spring-dashpot + Coulomb friction + rotation: LAMMPS gran/hooke/history
+physics), ``all`` (full + rolling + gravity) or a comma list of effect names switched on.
+Prints particle-steps per second, contacts per particle, first-call (compile or cache load)
+time, and as the last line a JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from micro.contact import ContactModel, RollingParameters, table1_preset
+from micro.dem.engine import Engine
+from micro.dem.packing import random_packing
+from micro.dem.scene import Effects, LeesEdwards, Scene
+
+PRESETS = {
+    "full": Effects(gravity=False, adhesion=True, plasticity=True, friction=True, rolling=False,
+                    rotation=True, damping=True),
+    "lammps": Effects(gravity=False, adhesion=False, plasticity=False, friction=True,
+                      rolling=False, rotation=True, damping=True),
+    "all": Effects(gravity=True, adhesion=True, plasticity=True, friction=True, rolling=True,
+                   rotation=True, damping=True),
+}
+SCALE = 1e-6
+STRESS = 3e3  # Pa
+
+
+def parse_effects(text: str) -> Effects:
+    if text in PRESETS:
+        return PRESETS[text]
+    names = {n.strip() for n in text.split(",") if n.strip()}
+    fields = {f.name for f in dataclasses.fields(Effects)}
+    unknown = names - fields
+    if unknown:
+        raise SystemExit(f"--effects: unknown effect(s) {sorted(unknown)}; choose from "
+                         f"{sorted(fields)} or a preset {sorted(PRESETS)}")
+    return Effects(**{f: f in names for f in fields})
+
+
+def bench_model() -> ContactModel:
+    base = table1_preset("cohesive_kc2e8").scaled(SCALE)
+    return ContactModel(base.normal, base.friction,
+                        RollingParameters(mu_r=0.1, k_r=0.5 * base.normal.k1, restitution=0.5))
+
+
+def make_scene(particles, box, effects: Effects) -> Scene:
+    d = particles.mean_diameter
+    rate = 1e-3 / d * math.sqrt(STRESS / particles.density)   # I = 1e-3
+    return Scene(particles, bench_model(), box, effects=effects,
+                 lees_edwards=LeesEdwards(rate))
+
+
+def measure(scene: Scene, steps: int, threads: int, warmup: int, repeat: int = 1) -> dict:
+    """Time ``steps`` steps ``repeat`` times after a warm-up; report the best and the median
+    (on a shared machine the best run is the least disturbed one)."""
+    t0 = time.perf_counter()
+    engine = Engine(scene, threads=threads)
+    setup = time.perf_counter() - t0
+    engine.advance(1, observe=False)
+    first = engine.first_call_seconds
+    engine.advance(warmup, observe=False)
+    rebuilds = engine.state.rebuilds
+    times = []
+    for _ in range(max(1, repeat)):
+        t0 = time.perf_counter()
+        engine.advance(steps - 1, observe=False)
+        engine.advance(1, observe=True)
+        times.append(time.perf_counter() - t0)
+    n = scene.particles.count
+    best = min(times)
+    return {"particle_steps_per_s": n * steps / best,
+            "median_particle_steps_per_s": n * steps / float(np.median(times)),
+            "contacts_per_particle": engine.coordination(), "particles": n, "steps": steps,
+            "threads": threads, "seconds": best, "repeat": len(times), "first_call_s": first,
+            "setup_s": setup, "rebuilds": (engine.state.rebuilds - rebuilds) / len(times),
+            "effects": scene.effects.key, "dt": scene.dt, "engine": engine}
+
+
+def run_lammps(scene: Scene, steps: int, warmup: int) -> dict | None:
+    exe = shutil.which("lmp") or shutil.which("lmp_serial")
+    if exe is None:
+        print("LAMMPS not found (apt-get install lammps): skipped", file=sys.stderr)
+        return None
+    p = scene.particles
+    model = scene.kernel_contact
+    n = p.count
+    m_typ = float(np.median(p.mass)) / 2.0
+    lo, hi = scene.box.lower, scene.box.upper
+    template = open(os.path.join(os.path.dirname(__file__), "dem", "bench_lammps.in")).read()
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "packing.data")
+        with open(data, "w") as f:
+            f.write(f"micro.bench packing\n\n{n} atoms\n1 atom types\n\n"
+                    f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi\n{lo[1]:.17g} {hi[1]:.17g} ylo yhi\n"
+                    f"-5e-7 5e-7 zlo zhi\n0 0 0 xy xz yz\n\nAtoms # sphere\n\n")
+            # 2D: LAMMPS sphere density is mass per area -> rho L_z gives m = rho pi r^2 L_z
+            for k in range(n):
+                f.write(f"{k + 1} 1 {2 * p.radius[k]:.17g} {p.density * p.thickness:.17g} "
+                        f"{p.position[k, 0]:.17g} {p.position[k, 1]:.17g} 0\n")
+        zeta_n = model.normal.damping_ratio
+        zeta_t = model.friction.damping_ratio
+        # gran/hooke/history damping is mass-normalised: F = m_eff gamma v
+        gamman = 2 * zeta_n * math.sqrt(model.normal.k1 / m_typ)
+        gammat = 2 * zeta_t * math.sqrt(model.friction.k_t / m_typ)
+        text = template.format(data=data, kn=model.normal.k1, kt=model.friction.k_t,
+                               gamman=gamman, gammat=gammat, mu=model.friction.mu_s,
+                               skin=scene.skin, rate=scene.lees_edwards.shear_rate,
+                               dt=scene.dt, thermo=steps, warmup=warmup, steps=steps,
+                               area_density=p.density * p.thickness)
+        inp = os.path.join(tmp, "in.bench")
+        with open(inp, "w") as f:
+            f.write(text)
+        env = dict(os.environ, OMP_NUM_THREADS="1")
+        out = subprocess.run([exe, "-in", inp, "-log", "none", "-screen", "none"] if False
+                             else [exe, "-in", inp, "-log", os.path.join(tmp, "log")],
+                             capture_output=True, text=True, env=env, cwd=tmp)
+        log = out.stdout
+    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps", log)
+    if out.returncode != 0 or len(loops) < 2:
+        print("LAMMPS failed:\n" + log[-3000:] + out.stderr[-2000:], file=sys.stderr)
+        return None
+    seconds = float(loops[-1][0])
+    neigh = re.findall(r"Ave neighs/atom = ([0-9.eE+-]+)", log)
+    return {"particle_steps_per_s": n * steps / seconds, "seconds": seconds,
+            "ave_neighs_per_atom": float(neigh[-1]) if neigh else None}
+
+
+def effect_table(particles, box, steps, threads, warmup, repeat) -> str:
+    rows = []
+    base = PRESETS["all"]
+    cases = [("all on", base)] + [
+        (f"{name} off", dataclasses.replace(base, **{name: False},
+                                             **({"rolling": False} if name == "rotation"
+                                                else {})))
+        for name in ("gravity", "adhesion", "plasticity", "friction", "rolling", "rotation",
+                     "damping")]
+    ref = None
+    for label, eff in cases:
+        r = measure(make_scene(particles, box, eff), steps, threads, warmup, repeat)
+        ref = ref or r["particle_steps_per_s"]
+        rows.append(f"| {label} | {r['particle_steps_per_s'] / 1e6:.2f} | "
+                    f"{r['particle_steps_per_s'] / ref:.2f} | {r['contacts_per_particle']:.2f} |")
+    head = ("| effects | M particle-steps/s | vs all on | contacts/particle |\n"
+            "|---|---|---|---|")
+    return head + "\n" + "\n".join(rows)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m micro.bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--particles", type=int, default=2000)
+    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--effects", default="full")
+    parser.add_argument("--phi", type=float, default=0.84)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--warmup", type=int, default=200)
+    parser.add_argument("--repeat", type=int, default=3, help="timed repetitions (best "
+                        "reported, median too)")
+    parser.add_argument("--lammps", action="store_true", help="also time LAMMPS, same packing")
+    parser.add_argument("--effect-table", action="store_true")
+    args = parser.parse_args(argv)
+    t0 = time.perf_counter()
+    particles, box = random_packing(args.particles, args.phi, seed=args.seed)
+    print(f"packing: {args.particles} discs, phi = {args.phi}, box {box.length[0]:.3e} x "
+          f"{box.length[1]:.3e} m ({time.perf_counter() - t0:.1f} s)")
+    if args.effect_table:
+        print(effect_table(particles, box, args.steps, args.threads, args.warmup, args.repeat))
+    scene = make_scene(particles, box, parse_effects(args.effects))
+    r = measure(scene, args.steps, args.threads, args.warmup, args.repeat)
+    engine = r.pop("engine")
+    print(f"effects: {r['effects']}  dt = {r['dt']:.3e} s  threads = {r['threads']}")
+    print(f"first call (compile or cache load + 1 step): {r['first_call_s']:.2f} s")
+    print(f"{r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s "
+          f"(best of {r['repeat']}: {r['steps']} steps in {r['seconds']:.3f} s; median "
+          f"{r['median_particle_steps_per_s'] / 1e6:.3f} M), "
+          f"{r['contacts_per_particle']:.2f} contacts/particle")
+    if args.lammps:
+        runs = [run_lammps(scene, args.steps, args.warmup) for _ in range(max(1, args.repeat))]
+        runs = [x for x in runs if x is not None]
+        lmp = max(runs, key=lambda x: x["particle_steps_per_s"]) if runs else None
+        if lmp is not None:
+            r["lammps_particle_steps_per_s"] = lmp["particle_steps_per_s"]
+            r["ratio_vs_lammps"] = r["particle_steps_per_s"] / lmp["particle_steps_per_s"]
+            print(f"LAMMPS gran/hooke/history (1 core, best of {len(runs)}): "
+                  f"{lmp['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s; ratio "
+                  f"{r['ratio_vs_lammps']:.2f}")
+    print(json.dumps(r))
+
+
+if __name__ == "__main__":
+    main()

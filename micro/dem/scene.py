@@ -1,0 +1,578 @@
+"""The DEM scene: a frozen, validated description of one run (SI units throughout).
+
+A :class:`Scene` names the particles, the contact model, the effects switched on, the box and
+its boundaries (periodic axes, optional Lees-Edwards shear), the walls and the time step. It
+validates itself on construction (:class:`micro.validation.ParameterError` names the offending
+parameter, its value and the allowed range) and can audit its own effects
+(:meth:`Scene.audit`).
+
+Conventions (DESIGN section 3): 2D discs of out-of-plane thickness ``thickness`` (L_z, default
+the mean diameter), mass m = rho pi r^2 L_z, moment of inertia I = m r^2 / 2; positions have
+shape (n, dim) so that 3D spheres use the same layout (only dim = 2 kernels exist so far).
+Compression is positive; the contact normal n points from j to i.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from micro.contact.parameters import (ContactModel, FrictionParameters, LudingParameters,
+                                      RollingParameters)
+from micro.contact.timestep import DEFAULT_STEPS_PER_CONTACT, check_time_step, critical_time_step
+from micro.validation import (ParameterError, finite, finite_array, in_range, non_negative,
+                              positive)
+
+TIO2_DENSITY = 4000.0  # kg/m^3
+DEFAULT_DIAMETER = 3e-6  # m
+DEFAULT_SPREAD = 0.5e-6  # m
+
+
+class AuditWarning(UserWarning):
+    """An effect that is off but would matter, or on but negligible."""
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Effects:
+    """Which physical effects the kernels compute. A switched-off effect costs nothing.
+
+    gravity    : body force m g (off: no gravity term)
+    adhesion   : f0 and kc of the normal law (off: f0 = kc = 0 in the kernel)
+    plasticity : k2 > k1 hysteresis (off: k2 = k1, no delta_max history array)
+    friction   : Cundall-Strack tangential spring (off: no tangential history array)
+    rolling    : rolling resistance (off: no rolling history array); needs rotation
+    rotation   : angular velocity and torque integration (off: no angular arrays)
+    damping    : normal/tangential/rolling dashpots (off: no dashpot, restitution 1)
+    """
+
+    gravity: bool = False
+    adhesion: bool = True
+    plasticity: bool = True
+    friction: bool = True
+    rolling: bool = False
+    rotation: bool = True
+    damping: bool = True
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if not isinstance(value, (bool, np.bool_)):
+                raise ParameterError(f.name, value, "True or False")
+            object.__setattr__(self, f.name, bool(value))
+        if self.rolling and not self.rotation:
+            raise ParameterError("rolling", True, "False when rotation is off (rolling resistance "
+                                 "acts on angular velocities)")
+
+    @property
+    def key(self) -> str:
+        on = [f.name for f in dataclasses.fields(self) if getattr(self, f.name)]
+        return "+".join(on) if on else "none"
+
+    @classmethod
+    def all_off(cls) -> "Effects":
+        return cls(False, False, False, False, False, False, False)
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SizeDistribution:
+    """Particle diameters [m].
+
+    ``kind="uniform"`` (default): uniform on [mean - spread, mean + spread], i.e. 3 +- 0.5 um.
+    ``kind="normal"``: normal with standard deviation ``spread`` truncated at +- 2 spread
+    (resampled, not clipped).
+    """
+
+    mean: float = DEFAULT_DIAMETER
+    spread: float = DEFAULT_SPREAD
+    kind: str = "uniform"
+
+    def __post_init__(self):
+        mean = positive("mean", self.mean)
+        spread = non_negative("spread", self.spread)
+        if self.kind not in ("uniform", "normal"):
+            raise ParameterError("kind", self.kind, "'uniform' or 'normal'")
+        limit = spread if self.kind == "uniform" else 2.0 * spread
+        if limit >= mean:
+            raise ParameterError("spread", spread, f"small enough that all diameters are > 0 "
+                                 f"(< {mean / (1 if self.kind == 'uniform' else 2):g} m)")
+
+    def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` diameters [m]."""
+        if self.kind == "uniform":
+            return rng.uniform(self.mean - self.spread, self.mean + self.spread, n)
+        out = rng.normal(self.mean, self.spread, n)
+        bad = np.abs(out - self.mean) > 2.0 * self.spread
+        while bad.any():
+            out[bad] = rng.normal(self.mean, self.spread, int(bad.sum()))
+            bad = np.abs(out - self.mean) > 2.0 * self.spread
+        return out
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Particles:
+    """Discs: positions (n, dim) [m], radii (n,) [m], density [kg/m^3], thickness L_z [m].
+
+    ``thickness=None`` takes the mean diameter. Mass m = rho pi r^2 L_z [kg]; moment of
+    inertia I = m r^2 / 2 [kg m^2] (solid disc). Velocities [m/s] and angular velocities
+    [rad/s] default to zero.
+    """
+
+    position: np.ndarray
+    radius: np.ndarray
+    density: float = TIO2_DENSITY
+    thickness: float | None = None
+    velocity: np.ndarray | None = None
+    angular_velocity: np.ndarray | None = None
+
+    def __post_init__(self):
+        pos = finite_array("position", self.position, ndim=2, min_length=1)
+        if pos.shape[1] != 2:
+            raise ParameterError("position", f"array of shape {pos.shape}",
+                                 "of shape (n, 2) (only 2D discs have kernels so far)")
+        rad = finite_array("radius", self.radius, ndim=1)
+        if rad.shape[0] != pos.shape[0]:
+            raise ParameterError("radius", f"array of length {rad.shape[0]}",
+                                 f"of length n = {pos.shape[0]} (one per position)")
+        if (rad <= 0).any():
+            index = int(np.flatnonzero(rad <= 0)[0])
+            raise ParameterError(f"radius[{index}]", float(rad[index]), "> 0")
+        positive("density", self.density)
+        thickness = 2.0 * float(rad.mean()) if self.thickness is None else positive(
+            "thickness", self.thickness)
+        vel = np.zeros_like(pos) if self.velocity is None else finite_array(
+            "velocity", self.velocity, ndim=2)
+        if vel.shape != pos.shape:
+            raise ParameterError("velocity", f"array of shape {vel.shape}", f"of shape {pos.shape}")
+        omega = np.zeros((pos.shape[0], 1)) if self.angular_velocity is None else np.asarray(
+            finite_array("angular_velocity", np.reshape(self.angular_velocity, -1), ndim=1)
+        ).reshape(-1, 1)
+        if omega.shape[0] != pos.shape[0]:
+            raise ParameterError("angular_velocity", f"array of length {omega.shape[0]}",
+                                 f"of length n = {pos.shape[0]}")
+        for name, value in (("position", pos), ("radius", rad), ("velocity", vel),
+                            ("angular_velocity", omega)):
+            value = np.array(value, dtype=float)
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "density", float(self.density))
+        object.__setattr__(self, "thickness", thickness)
+
+    @property
+    def count(self) -> int:
+        return self.position.shape[0]
+
+    @property
+    def dimension(self) -> int:
+        return self.position.shape[1]
+
+    @property
+    def mass(self) -> np.ndarray:
+        """m = rho pi r^2 L_z [kg]."""
+        return self.density * math.pi * self.radius**2 * self.thickness
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """I = m r^2 / 2 [kg m^2]."""
+        return 0.5 * self.mass * self.radius**2
+
+    @property
+    def mean_diameter(self) -> float:
+        return 2.0 * float(self.radius.mean())
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Box:
+    """The simulation box [lower, upper] [m] per axis and which axes are periodic.
+
+    A non-periodic axis is bounded by walls (or open); the box there only sizes the cell list.
+    """
+
+    lower: tuple[float, float]
+    upper: tuple[float, float]
+    periodic: tuple[bool, bool] = (True, False)
+
+    def __post_init__(self):
+        lower = tuple(float(v) for v in finite_array("lower", self.lower, ndim=1))
+        upper = tuple(float(v) for v in finite_array("upper", self.upper, ndim=1))
+        if len(lower) != 2 or len(upper) != 2:
+            raise ParameterError("lower/upper", (lower, upper), "pairs (x, y) for a 2D box")
+        for axis in range(2):
+            if not upper[axis] > lower[axis]:
+                raise ParameterError(f"upper[{axis}]", upper[axis], f"> lower[{axis}] = "
+                                     f"{lower[axis]:g}")
+        periodic = tuple(bool(p) for p in self.periodic)
+        if len(periodic) != 2:
+            raise ParameterError("periodic", self.periodic, "a pair of bools")
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
+        object.__setattr__(self, "periodic", periodic)
+
+    @property
+    def length(self) -> np.ndarray:
+        return np.subtract(self.upper, self.lower)
+
+    @property
+    def area(self) -> float:
+        return float(np.prod(self.length))
+
+
+@dataclass(frozen=True)
+class Servo:
+    """Stress control of a wall along its normal (a kinematic, stiffness-scaled servo).
+
+    The wall moves with::
+
+        v_n = (F* - F) / (k_wall tau),      tau = relaxation_contacts * t_c,
+
+    clipped to |v_n| <= max_speed, where F* = stress * length * L_z is the target force [N],
+    F the normal force the particles exert on the wall (compression positive), k_wall the sum
+    of the current branch stiffnesses of the wall contacts [N/m] (a wall without contacts
+    approaches at max_speed) and
+    t_c = pi sqrt(m_eff / k_max) the contact time. Through its own contacts the wall closes the
+    force error with time constant tau. Tuning rule: tau must be several contact times
+    (default 10 t_c, i.e. a fraction dt / tau = 1 / (10 N_c) of the error per step), so the
+    loop stays far below the contact resonance; then it is stable for any stiffness, including
+    stiff cohesive packings (the packing behind the first layer only softens the response).
+    A gain faster than t_c (e.g. 20 % of the error per step) drives a bang-bang oscillation of
+    the wall against the inertia of the touching particles. The wall is kinematic: its mass
+    plays no role (the rule is the overdamped limit of a massive wall).
+    ``max_speed`` [m/s] (default 1e-3 d / t_c) bounds the approach speed.
+    """
+
+    stress: float
+    relaxation_contacts: float = 10.0
+    max_speed: float | None = None
+
+    def __post_init__(self):
+        non_negative("stress", self.stress)
+        in_range("relaxation_contacts", self.relaxation_contacts, 1.0, 1e9)
+        if self.max_speed is not None:
+            positive("max_speed", self.max_speed)
+
+
+@dataclass(frozen=True)
+class Wall:
+    """A rigid infinite line {x : n . x = offset} [m]; particles live on the side n . x > offset.
+
+    A wall is a particle of infinite mass and infinite radius: a wall contact uses the same
+    contact law with a12 = 2 a_i (twice the reduced radius of a disc against a flat) and
+    m_eff = m_i. ``velocity`` [m/s] is prescribed (tangential part: sliding; normal part: the
+    wall moves); with a ``servo`` the normal part is set by stress control instead.
+    ``length`` [m] is the wall length for stresses (default: box extent along the wall).
+    """
+
+    normal: tuple[float, float]
+    offset: float
+    velocity: tuple[float, float] = (0.0, 0.0)
+    servo: Servo | None = None
+    length: float | None = None
+
+    def __post_init__(self):
+        n = finite_array("normal", self.normal, ndim=1)
+        if n.shape != (2,) or not np.linalg.norm(n) > 0:
+            raise ParameterError("normal", self.normal, "a non-zero 2-vector")
+        n = n / np.linalg.norm(n)
+        v = finite_array("velocity", self.velocity, ndim=1)
+        if v.shape != (2,):
+            raise ParameterError("velocity", self.velocity, "a 2-vector")
+        object.__setattr__(self, "normal", tuple(float(c) for c in n))
+        object.__setattr__(self, "velocity", tuple(float(c) for c in v))
+        object.__setattr__(self, "offset", finite("offset", self.offset))
+        if self.servo is not None and not isinstance(self.servo, Servo):
+            raise ParameterError("servo", self.servo, "a Servo instance or None")
+        if self.length is not None:
+            positive("length", self.length)
+
+
+@dataclass(frozen=True)
+class LeesEdwards:
+    """Lees-Edwards shear of the periodic cell: images across y move with +- shear_rate L_y
+    in x [1/s]; needs both axes periodic."""
+
+    shear_rate: float
+
+    def __post_init__(self):
+        finite("shear_rate", self.shear_rate)
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """One DEM run, validated on construction.
+
+    Parameters
+    ----------
+    particles : Particles
+    contact : ContactModel
+        Normal law plus optional friction/rolling; must supply what ``effects`` switch on.
+    box : Box
+    effects : Effects
+    walls : tuple of Wall
+    lees_edwards : LeesEdwards or None
+    gravity : (gx, gy) [m/s^2], used only when effects.gravity
+    dt : float or None [s]
+        None takes critical_time_step / 1 (t_c / steps_per_contact); a larger dt raises
+        TimeStepError unless ``force_dt``.
+    steps_per_contact : float
+    skin : float or None [m]
+        Verlet skin; default 0.1 mean diameter.
+    explode_fraction : float
+        A particle moving more than this fraction of its radius in one step stops the run.
+    """
+
+    particles: Particles
+    contact: ContactModel
+    box: Box
+    effects: Effects = field(default_factory=Effects)
+    walls: tuple = ()
+    lees_edwards: LeesEdwards | None = None
+    gravity: tuple[float, float] = (0.0, -9.81)
+    dt: float | None = None
+    steps_per_contact: float = DEFAULT_STEPS_PER_CONTACT
+    force_dt: bool = False
+    skin: float | None = None
+    explode_fraction: float = 0.2
+    name: str = "scene"
+
+    def __post_init__(self):
+        if not isinstance(self.particles, Particles):
+            raise ParameterError("particles", self.particles, "a Particles instance")
+        if not isinstance(self.contact, ContactModel):
+            raise ParameterError("contact", self.contact, "a ContactModel instance")
+        if not isinstance(self.box, Box):
+            raise ParameterError("box", self.box, "a Box instance")
+        if not isinstance(self.effects, Effects):
+            raise ParameterError("effects", self.effects, "an Effects instance")
+        eff = self.effects
+        if eff.friction and self.contact.friction is None:
+            raise ParameterError("effects.friction", True,
+                                 "False unless contact.friction (FrictionParameters) is given")
+        if eff.rolling and self.contact.rolling is None:
+            raise ParameterError("effects.rolling", True,
+                                 "False unless contact.rolling (RollingParameters) is given")
+        walls = tuple(self.walls)
+        for index, wall in enumerate(walls):
+            if not isinstance(wall, Wall):
+                raise ParameterError(f"walls[{index}]", wall, "a Wall instance")
+            for axis in range(2):
+                if self.box.periodic[axis] and abs(wall.normal[axis]) > 1e-12:
+                    raise ParameterError(f"walls[{index}].normal", wall.normal,
+                                         f"perpendicular to the periodic axis {axis}")
+        object.__setattr__(self, "walls", walls)
+        if self.lees_edwards is not None:
+            if not isinstance(self.lees_edwards, LeesEdwards):
+                raise ParameterError("lees_edwards", self.lees_edwards, "a LeesEdwards or None")
+            if not all(self.box.periodic):
+                raise ParameterError("lees_edwards", self.lees_edwards,
+                                     "None unless both box axes are periodic")
+        g = finite_array("gravity", self.gravity, ndim=1)
+        if g.shape != (2,):
+            raise ParameterError("gravity", self.gravity, "a 2-vector [m/s^2]")
+        object.__setattr__(self, "gravity", tuple(float(c) for c in g))
+        positive("steps_per_contact", self.steps_per_contact)
+        in_range("explode_fraction", self.explode_fraction, 0.0, 1.0, low_open=True)
+        d = self.particles.mean_diameter
+        skin = 0.1 * d if self.skin is None else positive("skin", self.skin)
+        object.__setattr__(self, "skin", float(skin))
+        rc = 2.0 * float(self.particles.radius.max()) + skin
+        for axis in range(2):
+            if self.box.periodic[axis] and self.box.length[axis] < 2.0 * rc:
+                raise ParameterError(f"box length[{axis}]", float(self.box.length[axis]),
+                                     f">= 2 (d_max + skin) = {2 * rc:g} m on a periodic axis")
+        limit = self.critical_time_step
+        if self.dt is None:
+            object.__setattr__(self, "dt", limit)
+        else:
+            check_time_step(self.dt, self.kernel_contact, self.min_effective_mass,
+                            steps_per_contact=self.steps_per_contact,
+                            rotation=eff.rotation, force=self.force_dt)
+            object.__setattr__(self, "dt", float(self.dt))
+
+    # ---- derived ----------------------------------------------------------------------------
+    @property
+    def min_effective_mass(self) -> float:
+        """m_eff of the two lightest particles [kg] (a wall contact gives m_i, which is larger)."""
+        m = np.sort(self.particles.mass)
+        return float(m[0] * m[1] / (m[0] + m[1])) if m.size > 1 else float(m[0])
+
+    @property
+    def kernel_contact(self) -> ContactModel:
+        """The contact model as the kernel sees it after applying the effects."""
+        eff = self.effects
+        n = self.contact.normal
+        normal = LudingParameters(
+            k1=n.k1, k2=n.k2 if eff.plasticity else n.k1,
+            kc=n.kc if eff.adhesion else 0.0, f0=n.f0 if eff.adhesion else 0.0,
+            phi_f=n.phi_f if (eff.plasticity and n.plastic) else None,
+            restitution=n.restitution if eff.damping else 1.0)
+        friction = rolling = None
+        if eff.friction:
+            f = self.contact.friction
+            friction = FrictionParameters(f.mu_s, f.k_t, f.mu_d,
+                                          f.restitution if eff.damping else 1.0)
+        if eff.rolling:
+            r = self.contact.rolling
+            rolling = RollingParameters(r.mu_r, r.k_r, r.restitution if eff.damping else 1.0)
+        return ContactModel(normal, friction, rolling)
+
+    @property
+    def critical_time_step(self) -> float:
+        """t_c / N_c over the stiffest active branch and the lightest pair [s]."""
+        return critical_time_step(self.kernel_contact, self.min_effective_mass,
+                                  steps_per_contact=self.steps_per_contact,
+                                  rotation=self.effects.rotation)
+
+    def law_vector(self) -> np.ndarray:
+        """Kernel parameters: k1, k2, kc, f0, phi_f, zeta_n, k_t, mu_s, mu_d, zeta_t, k_r, mu_r,
+        zeta_r (SI; phi_f = 0 for constant k2; zeros for absent sub-models)."""
+        c = self.kernel_contact
+        n = c.normal
+        out = np.zeros(13)
+        out[:6] = (n.k1, n.k2, n.kc, n.f0, n.phi_f_code(), n.damping_ratio)
+        if c.friction is not None:
+            out[6:10] = (c.friction.k_t, c.friction.mu_s, c.friction.mu_d,
+                         c.friction.damping_ratio)
+        if c.rolling is not None:
+            out[10:13] = (c.rolling.k_r, c.rolling.mu_r, c.rolling.damping_ratio)
+        return out
+
+    def wall_length(self, index: int) -> float:
+        wall = self.walls[index]
+        if wall.length is not None:
+            return wall.length
+        tangent = np.array([-wall.normal[1], wall.normal[0]])
+        return float(abs(tangent @ self.box.length))
+
+    # ---- audit ------------------------------------------------------------------------------
+    def typical_stress(self) -> float:
+        """A typical confining stress [Pa]: the largest servo target, else 0."""
+        stresses = [w.servo.stress for w in self.walls if w.servo is not None]
+        return max(stresses) if stresses else 0.0
+
+    def audit(self, stress: float | None = None, shear_rate: float | None = None,
+              warn: bool = True) -> dict:
+        """Dimensionless groups and effect warnings.
+
+        Typical contact force F = sigma d L_z [N]. Reports gravity_ratio = m g / F, adhesion_ratio
+        = |f_min| / F with f_min the maximal attraction after unloading from the typical force
+        (constant-k2 formula |f_pull| = (1 + kappa) f0 + kappa F), granular Bond number
+        Bo = |f_pull| / (sigma d L_z) (same number), gravity Bond number |f_pull| / (m g),
+        stiffness number kappa_s = k1 / (sigma L_z) and inertial number
+        I = gamma_dot d sqrt(rho / sigma). Returns a dict with the numbers and the list of
+        warnings (also issued as :class:`AuditWarning` when ``warn``).
+        """
+        p = self.particles
+        sigma = self.typical_stress() if stress is None else non_negative("stress", stress)
+        if shear_rate is None:
+            shear_rate = abs(self.lees_edwards.shear_rate) if self.lees_edwards else 0.0
+            for w in self.walls:
+                tangential = abs(w.velocity[0] * w.normal[1] - w.velocity[1] * w.normal[0])
+                if tangential > 0:
+                    shear_rate = max(shear_rate, tangential / float(self.box.length.max()))
+        d = p.mean_diameter
+        m = float(p.mass.mean())
+        g = math.hypot(*self.gravity)
+        n = self.contact.normal
+        force = sigma * d * p.thickness
+        f_pull = (1.0 + n.kappa) * n.f0 + n.kappa * force
+        out = {"stress": sigma, "typical_contact_force": force,
+               "gravity_ratio": m * g / force if force > 0 else math.inf,
+               "adhesion_ratio": f_pull / force if force > 0 else math.inf,
+               "bond_number": f_pull / force if force > 0 else math.inf,
+               "gravity_bond_number": f_pull / (m * g) if g > 0 else math.inf,
+               "stiffness_number": n.k1 / (sigma * p.thickness) if sigma > 0 else math.inf,
+               "inertial_number": shear_rate * d * math.sqrt(p.density / sigma) if sigma > 0
+               else math.inf,
+               "dt": self.dt, "critical_time_step": self.critical_time_step}
+        notes = []
+        eff = self.effects
+        if force <= 0.0:
+            notes.append("no confining stress known (no servo wall): pass stress= [Pa] for the "
+                         "force ratios")
+            out["gravity_ratio"] = out["adhesion_ratio"] = out["bond_number"] = math.nan
+        if not eff.gravity and out["gravity_ratio"] > 1e-2:
+            notes.append(f"gravity is off but m g / (sigma d L_z) = {out['gravity_ratio']:.3g} "
+                         "> 1e-2: gravity would matter")
+        if eff.gravity and out["gravity_ratio"] < 1e-4:
+            notes.append(f"gravity is on but negligible: m g / (sigma d L_z) = "
+                         f"{out['gravity_ratio']:.3g} < 1e-4")
+        if not eff.adhesion and n.adhesive and out["adhesion_ratio"] > 1e-2:
+            notes.append(f"adhesion is off but |f_min| / (sigma d L_z) = "
+                         f"{out['adhesion_ratio']:.3g} > 1e-2 with the model's f0, kc")
+        if eff.adhesion and out["adhesion_ratio"] < 1e-3:
+            notes.append(f"adhesion is on but negligible: |f_min| / (sigma d L_z) = "
+                         f"{out['adhesion_ratio']:.3g} < 1e-3")
+        if eff.plasticity and not n.plastic:
+            notes.append("plasticity is on but k2 = k1: it has no effect")
+        if eff.rotation and not (eff.friction or eff.rolling):
+            notes.append("rotation is on but no friction or rolling makes a torque")
+        if not eff.rotation and eff.friction:
+            notes.append("rotation is off with friction on: particles cannot roll (frustrated "
+                         "rotation changes the shear strength)")
+        if out["inertial_number"] > 1e-2 and math.isfinite(out["inertial_number"]) and \
+                out["inertial_number"] > 0:
+            notes.append(f"inertial number I = {out['inertial_number']:.3g} > 1e-2: not "
+                         "quasi-static")
+        out["warnings"] = notes
+        if warn:
+            for note in notes:
+                warnings.warn(note, AuditWarning, stacklevel=2)
+        return out
+
+    # ---- serialisation ----------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """A JSON-able description (arrays as lists)."""
+        def conv(obj):
+            if dataclasses.is_dataclass(obj):
+                return {f.name: conv(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+            if isinstance(obj, np.ndarray):
+                return obj.tolist()
+            if isinstance(obj, (list, tuple)):
+                return [conv(v) for v in obj]
+            return obj
+        return conv(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict())
+
+    @classmethod
+    def from_json(cls, text: str) -> "Scene":
+        data = json.loads(text)
+        c = data["contact"]
+        contact = ContactModel(
+            LudingParameters(**c["normal"]),
+            None if c["friction"] is None else FrictionParameters(**c["friction"]),
+            None if c["rolling"] is None else RollingParameters(**c["rolling"]))
+        p = data["particles"]
+        particles = Particles(np.array(p["position"]), np.array(p["radius"]), p["density"],
+                              p["thickness"], np.array(p["velocity"]),
+                              np.array(p["angular_velocity"]))
+        walls = tuple(Wall(tuple(w["normal"]), w["offset"], tuple(w["velocity"]),
+                           None if w["servo"] is None else Servo(**w["servo"]), w["length"])
+                      for w in data["walls"])
+        b = data["box"]
+        return cls(particles=particles, contact=contact,
+                   box=Box(tuple(b["lower"]), tuple(b["upper"]), tuple(b["periodic"])),
+                   effects=Effects(**data["effects"]), walls=walls,
+                   lees_edwards=None if data["lees_edwards"] is None else LeesEdwards(
+                       **data["lees_edwards"]),
+                   gravity=tuple(data["gravity"]), dt=data["dt"],
+                   steps_per_contact=data["steps_per_contact"], force_dt=True,
+                   skin=data["skin"], explode_fraction=data["explode_fraction"],
+                   name=data["name"])
+
+    def replace(self, **changes) -> "Scene":
+        """A copy with some fields changed (re-validated); dt is re-derived unless given."""
+        if "dt" not in changes and any(k in changes for k in ("contact", "effects", "particles",
+                                                               "steps_per_contact")):
+            changes["dt"] = None
+        return dataclasses.replace(self, **changes)

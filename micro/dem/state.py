@@ -1,0 +1,190 @@
+"""The mutable simulation state: every array the kernels read or write (SI units).
+
+Arrays that belong to a switched-off effect are ``None`` (no memory, no work):
+
+===================  ==================  ===========================================
+array                shape               present when
+===================  ==================  ===========================================
+position, velocity   (n, 2) m, m/s       always
+force                (n, 2) N            always (F^n, needed by the first half kick)
+omega, torque        (n, 1) rad/s, N m   effects.rotation
+angle                (n, 1) rad          effects.rotation (accumulated rotation)
+pair_i, pair_j       (P,) int64          always (Verlet list, sorted by key i n + j)
+delta_max            (P,) m              effects.plasticity
+spring               (P, 2) m            effects.friction (tangential spring xi)
+rolling_spring       (P, 2) m            effects.rolling
+wall_*               per wall contact    walls present (same history rules)
+===================  ==================  ===========================================
+
+:meth:`State.arrays` / :meth:`State.from_arrays` give a flat dict for checkpoints; together with
+the scene it is everything needed to continue a run bit-identically.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from micro.dem.neighbours import (build_pairs, build_wall_pairs, carry_history, match_keys)
+from micro.dem.scene import Scene
+
+#: history arrays of particle pairs and of wall contacts, by effect
+PAIR_HISTORY = {"delta_max": "plasticity", "spring": "friction", "rolling_spring": "rolling"}
+WALL_HISTORY = {"wall_delta_max": "plasticity", "wall_spring": "friction",
+                "wall_rolling_spring": "rolling"}
+ROTATION_ARRAYS = ("omega", "torque", "angle")
+
+
+class State:
+    """All per-particle, per-pair and per-wall arrays plus the scalar clocks of a run."""
+
+    SCALARS = ("time", "dt", "le_shift", "skin", "explode_fraction")
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        p = scene.particles
+        eff = scene.effects
+        n = p.count
+        self.position = np.array(p.position, dtype=float)
+        self.velocity = np.array(p.velocity, dtype=float)
+        self.force = np.zeros((n, 2))
+        self.radius = np.array(p.radius, dtype=float)
+        self.mass = p.mass.astype(float)
+        self.inv_mass = 1.0 / self.mass
+        self.displacement = np.zeros((n, 2))
+        if eff.rotation:
+            self.omega = np.array(p.angular_velocity, dtype=float).reshape(n, 1)
+            self.torque = np.zeros((n, 1))
+            self.angle = np.zeros((n, 1))
+            self.inv_inertia = 1.0 / p.inertia
+        else:
+            self.omega = self.torque = self.angle = self.inv_inertia = None
+        box = scene.box
+        le = scene.lees_edwards
+        ly = float(box.length[1])
+        self.box = np.array([box.lower[0], box.lower[1], box.length[0], box.length[1],
+                             float(box.periodic[0]), float(box.periodic[1]), 0.0,
+                             0.0 if le is None else le.shear_rate * ly])
+        self.scalars = np.array([0.0, scene.dt, 0.0, scene.skin, scene.explode_fraction])
+        self.counters = np.zeros(1, dtype=np.int64)
+        self.law = scene.law_vector()
+        self.gravity = np.array(scene.gravity) if eff.gravity else None
+        walls = scene.walls
+        nw = len(walls)
+        self.wall_normal = np.array([w.normal for w in walls], dtype=float).reshape(nw, 2)
+        self.wall_offset = np.array([w.offset for w in walls], dtype=float)
+        self.wall_velocity = np.array([w.velocity for w in walls], dtype=float).reshape(nw, 2)
+        self.wall_servo = np.zeros((nw, 4))
+        for k, w in enumerate(walls):
+            if w.servo is not None:
+                t_c = np.pi * np.sqrt(scene.min_effective_mass
+                                      / scene.kernel_contact.stiffest(2, eff.rotation))
+                vmax = w.servo.max_speed or 1e-3 * p.mean_diameter / t_c
+                alpha = scene.dt / (w.servo.relaxation_contacts * t_c)   # = dt / tau
+                self.wall_servo[k] = (1.0, w.servo.stress * scene.wall_length(k) * p.thickness,
+                                      alpha, vmax)
+        self.wall_force = np.zeros((nw, 2))
+        self.wall_obs = np.zeros((nw, 4))
+        self.wall_disp = np.zeros(nw)
+        self.pair_i = np.zeros(0, dtype=np.int64)
+        self.pair_j = np.zeros(0, dtype=np.int64)
+        self.delta_max = np.zeros(0) if eff.plasticity else None
+        self.spring = np.zeros((0, 2)) if eff.friction else None
+        self.rolling_spring = np.zeros((0, 2)) if eff.rolling else None
+        self.wall_w = np.zeros(0, dtype=np.int64)
+        self.wall_i = np.zeros(0, dtype=np.int64)
+        self.wall_delta_max = np.zeros(0) if eff.plasticity else None
+        self.wall_spring = np.zeros((0, 2)) if eff.friction else None
+        self.wall_rolling_spring = np.zeros((0, 2)) if eff.rolling else None
+        self.rebuilds = 0
+        self.wrap()
+        self.rebuild()
+
+    # ---- neighbour lists ------------------------------------------------------------------
+    @property
+    def count(self) -> int:
+        return self.position.shape[0]
+
+    def wrap(self):
+        """Put positions into the periodic box (initial positions may lie outside)."""
+        b = self.box
+        for axis in (0, 1):
+            if b[4 + axis]:
+                lo, length = b[axis], b[2 + axis]
+                self.position[:, axis] = lo + np.mod(self.position[:, axis] - lo, length)
+
+    def rebuild(self):
+        """New Verlet lists; history carried over by key (i n + j, w n + i); displacement and
+        wall/Lees-Edwards shifts since the rebuild reset."""
+        n = self.count
+        old_key = self.pair_i * n + self.pair_j
+        pi, pj = build_pairs(self.position, self.radius, self.box, self.scalars[3],
+                             capacity_hint=int(1.2 * self.pair_i.shape[0]))
+        index = match_keys(old_key, pi * n + pj)
+        for name in PAIR_HISTORY:
+            setattr(self, name, carry_history(getattr(self, name), index))
+        self.pair_i, self.pair_j = pi, pj
+        if self.wall_normal.shape[0]:
+            old_key = self.wall_w * n + self.wall_i
+            ww, wi = build_wall_pairs(self.position, self.radius, self.wall_normal,
+                                      self.wall_offset, self.scalars[3])
+            index = match_keys(old_key, ww * n + wi)
+            for name in WALL_HISTORY:
+                setattr(self, name, carry_history(getattr(self, name), index))
+            self.wall_w, self.wall_i = ww, wi
+        self.displacement[:] = 0.0
+        self.wall_disp[:] = 0.0
+        self.scalars[2] = 0.0
+        self.rebuilds += 1
+
+    # ---- checkpoint -----------------------------------------------------------------------
+    ARRAYS = ("position", "velocity", "force", "displacement", "omega", "torque", "angle",
+              "pair_i", "pair_j", "delta_max", "spring", "rolling_spring", "wall_w", "wall_i",
+              "wall_delta_max", "wall_spring", "wall_rolling_spring", "wall_offset",
+              "wall_velocity", "wall_force", "wall_obs", "wall_disp", "box", "scalars",
+              "counters")
+
+    def arrays(self) -> dict:
+        """Every state array that is not None (copies)."""
+        out = {name: np.array(getattr(self, name)) for name in self.ARRAYS
+               if getattr(self, name) is not None}
+        out["rebuilds"] = np.array([self.rebuilds])
+        return out
+
+    @classmethod
+    def from_arrays(cls, scene: Scene, arrays: dict) -> "State":
+        state = cls(scene)
+        for name in cls.ARRAYS:
+            if getattr(state, name) is None:
+                continue
+            value = np.array(arrays[name])
+            setattr(state, name, value.astype(getattr(state, name).dtype))
+        state.rebuilds = int(np.asarray(arrays.get("rebuilds", [0]))[0])
+        return state
+
+    @property
+    def step(self) -> int:
+        return int(self.counters[0])
+
+    @property
+    def time(self) -> float:
+        return float(self.scalars[0])
+
+    def kinetic_energy(self) -> float:
+        """Translational plus rotational kinetic energy [J] (velocities as stored: under
+        Lees-Edwards these include the affine shear flow)."""
+        e = 0.5 * float(np.sum(self.mass[:, None] * self.velocity**2))
+        if self.omega is not None:
+            e += 0.5 * float(np.sum(self.omega[:, 0]**2 / self.inv_inertia))
+        return e
+
+    def momentum(self) -> np.ndarray:
+        return (self.mass[:, None] * self.velocity).sum(axis=0)
+
+    def angular_momentum(self, origin=(0.0, 0.0)) -> float:
+        """L_z = sum m (x - o) x v + I omega [kg m^2 / s] (meaningless across periodic images)."""
+        r = self.position - np.asarray(origin)
+        lz = float(np.sum(self.mass * (r[:, 0] * self.velocity[:, 1]
+                                       - r[:, 1] * self.velocity[:, 0])))
+        if self.omega is not None:
+            lz += float(np.sum(self.omega[:, 0] / self.inv_inertia))
+        return lz
