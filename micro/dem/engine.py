@@ -75,7 +75,48 @@ class Engine:
     # ---- stepping -------------------------------------------------------------------------
     def advance(self, steps: int, observe: bool = True) -> None:
         """Advance ``steps`` time steps. With ``observe`` the last step fills
-        :attr:`observables`, :attr:`record` (per pair) and :attr:`wall_record`."""
+        :attr:`observables`, :attr:`record` (per pair) and :attr:`wall_record`.
+
+        A stress-controlled Lees-Edwards cell is advanced in chunks that end on multiples of
+        its control interval (counted from step 0, so a resumed run chunks identically), each
+        followed by the height control of :class:`~micro.dem.scene.LeesEdwards`."""
+        le = self.scene.lees_edwards
+        if le is None or le.normal_stress is None:
+            self._advance(steps, observe)
+            return
+        end = self.state.step + int(steps)
+        while self.state.step < end:
+            step = self.state.step
+            boundary = step + le.control_interval - step % le.control_interval
+            chunk = min(boundary, end) - step
+            self._advance(chunk, observe=True)
+            if self.state.step == boundary:
+                self._control_height(le)
+
+    def _control_height(self, le) -> None:
+        """One affine height correction of the stress-controlled Lees-Edwards cell."""
+        s = self.state
+        sigma_yy = float(self.stress()[1, 1])
+        area = s.box[2] * s.box[3]
+        phi = float(np.pi * np.sum(s.radius**2)) / area
+        contact = self.scene.kernel_contact
+        stiffness = max(contact.normal.k2, contact.normal.k1)
+        thickness = self.scene.particles.thickness
+        modulus = max(self.coordination(), 1.0) * phi * stiffness / (np.pi * thickness)
+        t_c = np.pi * np.sqrt(self.scene.min_effective_mass
+                              / contact.stiffest(2, self.scene.effects.rotation))
+        gain = le.control_interval * self.scene.dt / (le.relaxation_contacts * t_c)
+        strain = (sigma_yy - le.normal_stress) / modulus * gain
+        cap = 0.01 * self.scene.particles.mean_diameter / s.box[3]
+        strain = float(np.clip(strain, -cap, cap))
+        lower = s.box[1]
+        moved = lower + (s.position[:, 1] - lower) * (1.0 + strain)
+        s.displacement[:, 1] += moved - s.position[:, 1]
+        s.position[:, 1] = moved
+        s.box[3] *= 1.0 + strain
+        s.box[7] = le.shear_rate * s.box[3]
+
+    def _advance(self, steps: int, observe: bool) -> None:
         s = self.state
         remaining = int(steps)
         phase = 0
@@ -164,7 +205,8 @@ class Engine:
         """Contact stress tensor of the box (Love-Weber, compression positive) [Pa]:
         sigma_ab = sum_c f_a l_b / (A L_z) from the last observed step (kinetic part not
         included)."""
-        area = self.scene.box.area if all(self.scene.box.periodic) else self.packing_area()
+        area = (self.state.box[2] * self.state.box[3] if all(self.scene.box.periodic)
+                else self.packing_area())
         return self.observables[:4].reshape(2, 2) / (area * self.scene.particles.thickness)
 
     def packing_area(self) -> float:
@@ -224,7 +266,8 @@ class Engine:
                "elastic_energy": float(self.observables[4]),
                "coordination": self.coordination(), "stress_xx": sig[0, 0],
                "stress_xy": sig[0, 1], "stress_yx": sig[1, 0], "stress_yy": sig[1, 1],
-               "le_offset": float(s.box[6]), "rebuilds": s.rebuilds}
+               "le_offset": float(s.box[6]), "box_height": float(s.box[3]),
+               "rebuilds": s.rebuilds}
         ws = self.wall_stress()
         for k in range(s.wall_normal.shape[0]):
             row[f"wall{k}_offset"] = float(s.wall_offset[k])

@@ -296,12 +296,40 @@ class Wall:
 @dataclass(frozen=True)
 class LeesEdwards:
     """Lees-Edwards shear of the periodic cell: images across y move with +- shear_rate L_y
-    in x [1/s]; needs both axes periodic."""
+    in x [1/s]; needs both axes periodic.
+
+    With ``normal_stress`` [Pa] the cell height is stress controlled (the wall-free simple-shear
+    test at constant sigma_yy): every ``control_interval`` steps the cell is strained affinely in
+    y by::
+
+        d(eps_yy) = (sigma_yy - sigma*) / M * (control_interval dt / tau),
+        M = Z phi k2 / (pi L_z),     tau = relaxation_contacts * t_c,
+
+    (compression positive: too high a stress expands the cell), where M estimates the
+    packing's affine modulus from the coordination number Z, the area fraction phi and the
+    stiffest normal branch k2 [N/m], and t_c is the contact time. Tuning rule: an affine strain
+    acts on every contact at once (no wave has to cross the packing, unlike a wall servo), so
+    the loop is a discrete first-order filter with gain control_interval dt / tau per control
+    step; it is stable for gains below 1 (tau > control_interval dt) and its lag behind shear
+    dilatancy is about (M / sigma) tan(psi) gamma_dot tau relative to sigma, which asks for a
+    short tau (default 2 t_c, gain 0.1 at t_c / 50) and a quasi-static rate (I <= 1e-3 holds
+    sigma to a few percent). The affine move per control step is capped at 0.01 mean
+    diameters. Positions move affinely (velocities keep their
+    fluctuations); the Lees-Edwards velocity follows the new height.
+    """
 
     shear_rate: float
+    normal_stress: float | None = None
+    relaxation_contacts: float = 2.0
+    control_interval: int = 10
 
     def __post_init__(self):
         finite("shear_rate", self.shear_rate)
+        if self.normal_stress is not None:
+            non_negative("normal_stress", self.normal_stress)
+        in_range("relaxation_contacts", self.relaxation_contacts, 1.0, 1e9)
+        if not isinstance(self.control_interval, (int, np.integer)) or self.control_interval < 1:
+            raise ParameterError("control_interval", self.control_interval, "an int >= 1")
 
 
 # ---------------------------------------------------------------------------------------------
