@@ -309,25 +309,27 @@ class LeesEdwards:
     packing's affine modulus from the coordination number Z, the area fraction phi and the
     stiffest normal branch k2 [N/m], and t_c is the contact time. Tuning rule: an affine strain
     acts on every contact at once (no wave has to cross the packing, unlike a wall servo), so
-    the loop is a discrete first-order filter with gain control_interval dt / tau per control
-    step; it is stable for gains below 1 (tau > control_interval dt) and its lag behind shear
-    dilatancy is about (M / sigma) tan(psi) gamma_dot tau relative to sigma, which asks for a
-    short tau (default 2 t_c, gain 0.1 at t_c / 50) and a quasi-static rate (I <= 1e-3 holds
-    sigma to a few percent). The affine move per control step is capped at 0.01 mean
-    diameters. Positions move affinely (velocities keep their
-    fluctuations); the Lees-Edwards velocity follows the new height.
+    the loop is a discrete first-order filter with gain g = control_interval dt / tau per
+    control step, stable for g < 2; the non-affine relaxation after each affine step only
+    lowers the effective gain, so the default g = 0.5 (tau = 0.2 t_c, a control every 5 steps
+    at t_c / 50) stays stable unless M is underestimated fourfold. The lag behind shear
+    dilatancy is about (M / sigma) tan(psi) gamma_dot tau relative to sigma: a short tau and a
+    quasi-static rate keep it small (measured: sigma held to 3 % at I = 1e-3 on 100 discs,
+    and a tenth of the preshear stress held to 25 % at I = 1e-2 with strong cohesion). The
+    affine move per control step is capped at 0.01 mean diameters. Positions move affinely
+    (velocities keep their fluctuations); the Lees-Edwards velocity follows the new height.
     """
 
     shear_rate: float
     normal_stress: float | None = None
-    relaxation_contacts: float = 2.0
-    control_interval: int = 10
+    relaxation_contacts: float = 0.2
+    control_interval: int = 5
 
     def __post_init__(self):
         finite("shear_rate", self.shear_rate)
         if self.normal_stress is not None:
             non_negative("normal_stress", self.normal_stress)
-        in_range("relaxation_contacts", self.relaxation_contacts, 1.0, 1e9)
+        in_range("relaxation_contacts", self.relaxation_contacts, 0.01, 1e9)
         if not isinstance(self.control_interval, (int, np.integer)) or self.control_interval < 1:
             raise ParameterError("control_interval", self.control_interval, "an int >= 1")
 

@@ -60,7 +60,7 @@ def test_stress_control_parameters_are_validated():
     import pytest
     from micro.validation import ParameterError
     for kwargs, name in [(dict(normal_stress=-1.0), "normal_stress"),
-                         (dict(normal_stress=1e3, relaxation_contacts=0.5), "relaxation_contacts"),
+                         (dict(normal_stress=1e3, relaxation_contacts=0.001), "relaxation_contacts"),
                          (dict(normal_stress=1e3, control_interval=0), "control_interval")]:
         with pytest.raises(ParameterError) as info:
             LeesEdwards(1e3, **kwargs)
