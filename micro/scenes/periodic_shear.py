@@ -62,18 +62,21 @@ def periodic_shear_cell(model: ContactModel, *, sigma: float, particles: int = 2
     return ShearCell(scene, record, float(sigma))
 
 
-def with_normal_stress(engine: Engine, sigma: float, shear_rate: float | None = None) -> Engine:
+def with_normal_stress(engine: Engine, sigma: float, shear_rate: float | None = None,
+                       contact: ContactModel | None = None) -> Engine:
     """A new engine that continues ``engine``'s state with the height servo aiming at
-    ``sigma`` [Pa] and the shear rate ``shear_rate`` [1/s] (default: unchanged; 0 holds the
-    cell still while the servo relaxes it to sigma); same history, same clock."""
+    ``sigma`` [Pa], the shear rate ``shear_rate`` [1/s] (default: unchanged; 0 holds the cell
+    still while the servo relaxes it to sigma) and optionally another contact model with the
+    same sub-models (e.g. a temporary friction coefficient); same history, same clock, same dt."""
     scene = engine.scene
     le = scene.lees_edwards
     if le is None:
         raise ParameterError("engine", engine, "an engine of a Lees-Edwards cell")
     rate = le.shear_rate if shear_rate is None else float(shear_rate)
-    new_scene = scene.replace(lees_edwards=LeesEdwards(
-        rate, normal_stress=positive("sigma", sigma),
-        relaxation_contacts=le.relaxation_contacts, control_interval=le.control_interval))
+    servo = LeesEdwards(rate, normal_stress=positive("sigma", sigma),
+                        relaxation_contacts=le.relaxation_contacts,
+                        control_interval=le.control_interval)
+    new_scene = scene.replace(contact=contact or scene.contact, dt=scene.dt, lees_edwards=servo)
     state = State.from_arrays(new_scene, engine.state.arrays())
     state.box[7] = rate * state.box[3]  # the Lees-Edwards image velocity of the new rate
     return Engine(new_scene, threads=engine.threads, state=state)

@@ -22,7 +22,6 @@ import time
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from micro.dem.engine import Engine
 from micro.dem.scene import Scene

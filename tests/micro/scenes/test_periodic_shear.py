@@ -105,3 +105,4 @@ def test_shear_points_must_lie_below_the_preshear_stress():
     cell = periodic_shear_cell(table1_preset("hooke"), sigma=SIGMA, particles=64)
     with pytest.raises(ParameterError, match="< sigma_pre"):
         yield_test(cell, [4e3])
+

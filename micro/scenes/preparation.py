@@ -1,0 +1,117 @@
+"""Packing preparation to a target 2D porosity at a target normal stress (issue: shear tests).
+
+Rule (reproducible from a seed): a random disc gas (area fraction ``start_area_fraction``,
+overlaps removed) is consolidated uniaxially in the stress-controlled periodic cell (Lees-
+Edwards height servo, no shear) at sigma with a *temporary* friction coefficient mu_prep:
+frictionless consolidation gives the densest random packing, high friction a loose one. mu_prep
+is found by a grid search over ``grid`` values in [0, mu_max] (the porosity grows with mu_prep
+on average, but not monotonically in small cells: 100 discs gave 0.166, 0.173, 0.192, 0.199,
+0.196, 0.194, 0.212 at mu_prep = 0, 0.2, 0.4, 0.6, 0.8, 0.9, 1), the closest trial taken, and
+refined once by linear interpolation between the grid neighbours that bracket the target;
+then the real contact law is restored and the packing relaxed at sigma. The porosity reached and
+the coordination number are reported; a target outside what mu_prep in [0, mu_max] reaches is a
+clear error that names the reachable range.
+
+2D porosity eps = 1 - sum(pi r^2) / (L_x L_y) (DESIGN section 6).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from micro.contact.parameters import ContactModel
+from micro.dem.engine import Engine
+from micro.scenes.periodic_shear import ShearCell, periodic_shear_cell, with_normal_stress
+from micro.validation import ParameterError, in_range
+
+
+@dataclass(frozen=True)
+class PreparedPacking:
+    """A consolidated packing: the engine (at rest, at sigma, real contact law), the porosity
+    and coordination reached, the preparation friction used and the consolidation trials
+    (mu_prep, porosity) of the search."""
+
+    engine: Engine
+    cell: ShearCell
+    porosity: float
+    coordination: float
+    mu_prep: float
+    trials: tuple[tuple[float, float], ...]
+
+
+def porosity_of(engine: Engine) -> float:
+    """eps = 1 - sum(pi r^2) / (L_x L_y) of a periodic cell [-]."""
+    state = engine.state
+    return 1.0 - float(np.pi * np.sum(state.radius**2)) / float(state.box[2] * state.box[3])
+
+
+def _consolidate(cell: ShearCell, mu: float, contact_times: float) -> Engine:
+    contact = cell.scene.contact
+    friction = contact.friction
+    temporary = dataclasses.replace(contact, friction=dataclasses.replace(friction, mu_s=mu,
+                                                                          mu_d=mu))
+    engine = with_normal_stress(Engine(cell.scene), cell.sigma, 0.0, temporary)
+    engine.advance(int(contact_times * cell.scene.steps_per_contact))
+    return engine
+
+
+def prepare_packing(model: ContactModel, *, sigma: float, porosity: float,
+                    particles: int = 200, seed: int = 0, tolerance: float = 0.005,
+                    mu_max: float = 1.0, start_area_fraction: float = 0.7,
+                    consolidation_contacts: float = 400.0, relaxation_contacts: float = 200.0,
+                    grid: int = 11, **cell_options) -> PreparedPacking:
+    """Consolidate ``particles`` discs at ``sigma`` [Pa] to the 2D ``porosity`` [-] within
+    ``tolerance`` (module doc for the rule); ``cell_options`` go to periodic_shear_cell.
+
+    ``model`` must have friction (FrictionParameters); its real coefficients are restored
+    after the preparation.
+    """
+    if model.friction is None:
+        raise ParameterError("model.friction", None,
+                             "FrictionParameters (the preparation varies the friction)")
+    in_range("porosity", porosity, 0.05, 0.5)
+    in_range("mu_max", mu_max, 0.0, 10.0, low_open=True)
+    cell = periodic_shear_cell(model, sigma=sigma, particles=particles, seed=seed,
+                               area_fraction=start_area_fraction, **cell_options)
+    trials = []
+    engines = {}
+
+    def reached(mu):
+        engine = _consolidate(cell, mu, consolidation_contacts)
+        trials.append((float(mu), porosity_of(engine)))
+        engines[float(mu)] = engine
+        return trials[-1][1]
+
+    for mu in np.linspace(0.0, mu_max, int(grid)):
+        reached(mu)
+    values = np.array([v for _, v in trials])
+    if not values.min() - tolerance <= porosity <= values.max() + tolerance:
+        raise ParameterError(
+            "porosity", porosity,
+            f"in the reachable range [{values.min():.4f}, {values.max():.4f}] at sigma = "
+            f"{sigma:g} Pa (frictionless to mu_prep = {mu_max:g} consolidation of {particles} "
+            f"discs); a looser packing needs adhesion or a larger mu_max")
+    mus = np.array([m for m, _ in trials])
+    best = int(np.argmin(np.abs(values - porosity)))
+    if abs(values[best] - porosity) > tolerance:
+        # interpolate between the neighbours of the closest trial that bracket the target
+        for a, b in ((best - 1, best), (best, best + 1)):
+            if 0 <= a and b < len(values) and (values[a] - porosity) * (values[b] - porosity) < 0:
+                weight = (porosity - values[a]) / (values[b] - values[a])
+                reached(mus[a] + weight * (mus[b] - mus[a]))
+                break
+    mu, value = min(trials, key=lambda trial: abs(trial[1] - porosity))
+    if abs(value - porosity) > tolerance:
+        raise ParameterError("porosity", porosity,
+                             f"reachable within tolerance {tolerance:g} (closest: {value:.4f} at "
+                             f"mu_prep = {mu:.3g}; trials {trials}); refine the grid or raise "
+                             f"the tolerance")
+    engine = engines[mu]
+    relaxed = with_normal_stress(engine, sigma, 0.0, cell.scene.contact)
+    relaxed.advance(int(relaxation_contacts * cell.scene.steps_per_contact))
+    return PreparedPacking(relaxed, cell, porosity_of(relaxed), float(relaxed.coordination()),
+                           float(mu), tuple(trials))
+
