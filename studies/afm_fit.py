@@ -20,7 +20,7 @@ import numpy as np
 
 from micro.afm import PullOffData, fit_pull_off, load_sample, read_pull_off_csv
 from micro.afm.sample import TRUTH, sample_path
-from micro.contact import LudingParameters, maximal_attraction
+from micro.contact import maximal_attraction
 from studies.common import headline, output_folder, parser, write_json
 
 

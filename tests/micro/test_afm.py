@@ -1,7 +1,6 @@
 """The AFM fit: recovery of known parameters, interval coverage, bad input, curves, the sample."""
 
 import math
-import warnings
 
 import numpy as np
 import pytest
