@@ -62,7 +62,8 @@ class YieldLocus:
     phi_lin, cohesion : linearised locus tau = cohesion + sigma tan(phi_lin)
     sigma_1, sigma_2 : principal stresses of the steady-state (preshear) circle
     sigma_c : unconfined yield strength; tensile_strength : c / tan(phi_lin), positive
-    phi_e : effective angle of internal friction; ffc : sigma_1 / sigma_c; flowability : its class
+    phi_e : effective angle of internal friction (None when the steady-state circle reaches
+        into tension, sigma_2 <= 0: no effective locus through the origin touches it); ffc : sigma_1 / sigma_c; flowability : its class
     case : which root of the tangency condition was used: "below_locus" (preshear point below
         the locus, two tangent circles, the one whose tangency lies left of sigma_pre) or
         "on_locus" (double root, tangency at the preshear point); see ``mohr``
@@ -79,7 +80,7 @@ class YieldLocus:
     sigma_2: float
     sigma_c: float
     tensile_strength: float
-    phi_e: float
+    phi_e: float | None
     ffc: float
     flowability: str
     case: str
@@ -196,7 +197,7 @@ def _values(sigma_pre, tau_pre, c, b, above=0.0):
     ok = (phi > 0) & (phi < 90) & (c >= 0)
     sc = np.where(ok, unconfined_yield_strength(c, phi), np.nan)
     s, r, code = tangent_circle_arrays(sigma_pre, tau_pre, c, b, above_tolerance=above)
-    ok &= (code >= 0) & (s - r > 0)
+    ok &= (code >= 0) & (s > 0)
     s1 = np.where(ok, s + r, np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
         ffc = np.where(ok, s1 / sc, np.nan)
@@ -318,7 +319,7 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
     points, sigma above sigma_pre, negative or non-finite stresses, phi_lin outside
     (0, 90) deg, negative cohesion, a preshear point above the locus by more than
     ``above_tolerance``, a preshear
-    circle reaching into tension, bad replicates).
+    circle centred in tension, bad replicates).
     """
     sp, tp = _check_preshear(preshear)
     pts = _check_points(shear_points, sp)
@@ -336,12 +337,15 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
         fail("above_tolerance", above_tolerance, ">= 0 Pa")
     above_tolerance = float(above_tolerance)
     circle, case = steady_state_circle(sp, tp, c, phi, above_tolerance=above_tolerance)
-    if circle.sigma_2 <= 0:
+    if circle.centre <= 0:
         fail("preshear", (sp, tp),
-             f"a steady-state circle with sigma_2 > 0 (here sigma_2 = {circle.sigma_2!r} Pa)",
-             "the circle through the preshear point reaches into tension, so no effective yield "
-             "locus (a line through the origin tangent to it) exists; the preshear stress is too "
-             "low for this cohesion")
+             f"a steady-state circle with its centre in compression (here centre = "
+             f"{circle.centre!r} Pa, sigma_2 = {circle.sigma_2!r} Pa)",
+             "the circle through the preshear point lies mostly in tension; the preshear stress "
+             "is too low for this cohesion")
+    # sigma_2 <= 0 (the circle reaches into tension, possible for strong cohesion at a low
+    # consolidation stress): no effective yield locus through the origin touches it, so phi_e
+    # is undefined (None); the other quantities stand
     if dilatancy_angle is not None:
         psi = float(dilatancy_angle)
         if not (np.isfinite(psi) and -90 < psi <= phi):
@@ -363,7 +367,8 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
 
     return YieldLocus(
         phi_lin=phi, cohesion=c, sigma_1=float(circle.sigma_1), sigma_2=float(circle.sigma_2),
-        sigma_c=sigma_c, tensile_strength=c / b, phi_e=float(np.degrees(np.arcsin(circle.radius / circle.centre))),
+        sigma_c=sigma_c, tensile_strength=c / b, phi_e=(float(np.degrees(np.arcsin(circle.radius / circle.centre)))
+               if circle.sigma_2 > 0 else None),
         ffc=float(ffc), flowability=flowability(ffc), case=case,
         preshear=(sp, tp), shear_points=tuple((float(s), float(t)) for s, t in pts),
         dilatancy_angle=dilatancy_angle, mohr_centre=float(circle.centre), mohr_radius=float(circle.radius),

@@ -268,7 +268,7 @@ GOOD_PTS = [(2000.0, 2500.0), (5000.0, 4300.0), (8000.0, 6000.0)]
     # c = 2000 Pa, phi = 20 deg, P = (1000, 1500) Pa: circle centre -84 Pa, radius 1851 Pa
     ((1000.0, 1500.0), [(200.0, 2000.0 + 200.0 * math.tan(math.radians(20))),
                         (800.0, 2000.0 + 800.0 * math.tan(math.radians(20)))], {},
-     r"preshear = \(1000.0, 1500.0\).*reaches into tension.*sigma_2 > 0"),
+     r"preshear = \(1000.0, 1500.0\).*centre in compression.*centre = -8"),
     (GOOD_P, GOOD_PTS, {"dilatancy_angle": 45.0}, r"dilatancy_angle = 45.0.*psi <= phi_lin"),
     (GOOD_P, GOOD_PTS, {"confidence": 1.5}, r"confidence = 1.5.*0 < confidence < 1"),
     (GOOD_P, GOOD_PTS, {"replicates": [[1.0, 2.0]]}, r"replicates.*one array of tau samples per shear point \(3\)"),
@@ -341,3 +341,17 @@ def test_bootstrap_intervals_cover_the_truth_at_the_nominal_rate():
     coverage = hits / seeds
     tolerance = 3 * math.sqrt(0.95 * 0.05 / seeds)
     assert np.all(coverage >= 0.95 - tolerance - 0.005) and np.all(coverage <= 0.95 + tolerance), coverage
+
+
+def test_circle_reaching_into_tension_leaves_phi_e_undefined():
+    """Strong cohesion at a low consolidation stress: the steady-state circle (centre > 0)
+    reaches into tension (sigma_2 < 0). The locus, sigma_c, sigma_1 and ffc stand; phi_e (a
+    line through the origin tangent to the circle) does not exist and is None."""
+    c, phi = 1500.0, 25.0
+    b = math.tan(math.radians(phi))
+    pts = [(s, c + b * s) for s in (600.0, 1200.0, 1800.0, 2400.0)]
+    loc = evaluate((3000.0, c + b * 3000.0 - 1000.0), pts)  # sigma_2 = -242 Pa
+    assert loc.sigma_2 < 0 < loc.mohr_centre and loc.phi_e is None
+    assert loc.sigma_1 == pytest.approx(loc.mohr_centre + loc.mohr_radius, rel=1e-12, abs=0)
+    assert loc.ffc == pytest.approx(loc.sigma_1 / loc.sigma_c, rel=1e-12, abs=0)
+    assert loc.sigma_1_interval is not None

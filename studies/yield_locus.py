@@ -1,0 +1,175 @@
+"""Study: yield loci of the three Table 1 contact laws (the original Figure 5 and Table 1).
+
+``python -m studies.yield_locus [--quick] [--out DIR] [--particles N] [--inertial I]``
+
+For each preset (Hooke + constant adhesion; cohesive kc = 2e8; cohesive kc = 8e8 N/m, all with
+f0 = 5 nN, mu = 0.5) one yield locus at the consolidation stress sigma_pre = 3 kPa: a periodic
+simple-shear cell (:mod:`micro.scenes.periodic_shear`; the wall-free reference of the Jenike
+cell) is presheared to steady state and sheared to failure at 0.2, 0.4, 0.6 and 0.8 sigma_pre
+(:mod:`micro.scenes.yield_test`, points in parallel), and the locus evaluated by
+:func:`homogenize.yield_locus.evaluate` (phi_lin, cohesion, sigma_c, sigma_1, ffc with t-based
+95 % intervals from the scatter of the four points). Drawn with the steady-state Mohr circles
+against the experimental TiO2 locus (phi_i = 26 deg, tau_c = 3.09 kPa) and the original
+simulation's result for the kc = 8e8 preset (phi_i = 20 deg, tau_c = 1.13 kPa).
+
+Conventions: 2D discs of thickness L_z = mean diameter (3 um); a stress is a force over
+(length x L_z). The original paper divides by "d_z" without stating it, so absolute stresses
+compare up to that convention. Stiffnesses are scaled to kappa_s = 1e3 and the rate set by the
+inertial number (DESIGN section 5; both recorded). Writes ``yield_locus.png``,
+``yield_locus.json`` (table + loci + scaling), ``yield_locus.h5`` (shear records) and
+``yield_locus_<preset>.vtu`` (the presheared packing).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import h5py
+import matplotlib.pyplot as plt
+import numpy as np
+
+from homogenize.yield_locus import evaluate
+from micro.contact import table1_preset
+from micro.contact.presets import DEFAULT_F0
+from micro.scenes.periodic_shear import periodic_shear_cell
+from micro.scenes.yield_test import yield_test
+from studies.common import headline, output_folder, parser, write_json
+
+PRESETS = ("hooke", "cohesive_kc2e8", "cohesive_kc8e8")
+EXPERIMENT = {"phi": 26.0, "cohesion": 3090.0}
+ORIGINAL_KC8E8 = {"phi": 20.0, "cohesion": 1130.0}
+SIGMA_PRE = 3e3
+
+
+def run_preset(name, *, particles, inertial, seed, executor, failure_strain, above):
+    cell = periodic_shear_cell(table1_preset(name, f0=DEFAULT_F0), sigma=SIGMA_PRE,
+                               particles=particles, seed=seed, inertial=inertial)
+    test = yield_test(cell, [f * SIGMA_PRE for f in (0.2, 0.4, 0.6, 0.8)], executor=executor,
+                      failure_strain=failure_strain)
+    # a preshear point above the fitted locus by up to `above` x tau_pre (the point-to-point
+    # scatter of tau in cells of 100-200 discs) gets the stated fallback circle (case recorded)
+    locus = evaluate(test.preshear, test.shear_points, above_tolerance=above * test.preshear[1])
+    return cell, test, locus
+
+
+def plot(results, path):
+    figure, axis = plt.subplots(figsize=(7.5, 5.2), constrained_layout=True)
+    sigma = np.linspace(0, 1.6 * SIGMA_PRE, 100)
+    axis.plot(sigma, EXPERIMENT["cohesion"] + sigma * np.tan(np.radians(EXPERIMENT["phi"])),
+              "k-", lw=1.5, label="experiment TiO2 (phi_i = 26 deg, tau_c = 3.09 kPa)")
+    axis.plot(sigma, ORIGINAL_KC8E8["cohesion"]
+              + sigma * np.tan(np.radians(ORIGINAL_KC8E8["phi"])), "k--", lw=1,
+              label="original simulation, kc = 8e8 (20 deg, 1.13 kPa)")
+    angles = np.linspace(0, np.pi, 100)
+    for index, (name, (cell, test, locus)) in enumerate(results.items()):
+        color = f"C{index}"
+        points = np.array(test.shear_points)
+        axis.plot(points[:, 0], points[:, 1], "o", color=color)
+        axis.plot(*test.preshear, "s", color=color, mfc="none", ms=8)
+        axis.plot(sigma, locus.cohesion + sigma * np.tan(np.radians(locus.phi_lin)), "-",
+                  color=color, lw=1,
+                  label=f"{name}: phi_lin = {locus.phi_lin:.1f} deg, c = {locus.cohesion:.0f} Pa")
+        axis.plot(locus.mohr_centre + locus.mohr_radius * np.cos(angles),
+                  locus.mohr_radius * np.sin(angles), ":", color=color, lw=1)
+    axis.set_xlim(0, 1.7 * SIGMA_PRE)
+    axis.set_ylim(0, None)
+    axis.set_aspect("equal", adjustable="datalim")
+    axis.set_xlabel("normal stress sigma [Pa]")
+    axis.set_ylabel("shear stress tau [Pa]")
+    axis.set_title("Yield loci at sigma_pre = 3 kPa (squares: preshear; dotted: Mohr circles)",
+                   fontsize=9)
+    axis.legend(fontsize=7, loc="upper left")
+    figure.savefig(path, dpi=130)
+    plt.close(figure)
+
+
+def table_rows(results):
+    rows = []
+    for name, (cell, test, locus) in results.items():
+        rows.append({
+            "preset": name, "phi_lin": locus.phi_lin, "phi_lin_interval": locus.phi_lin_interval,
+            "cohesion": locus.cohesion, "cohesion_interval": locus.cohesion_interval,
+            "sigma_c": locus.sigma_c, "sigma_c_interval": locus.sigma_c_interval,
+            "sigma_1": locus.sigma_1, "sigma_1_interval": locus.sigma_1_interval,
+            "ffc": locus.ffc, "ffc_interval": locus.ffc_interval,
+            "flowability": locus.flowability, "phi_e": locus.phi_e, "case": locus.case,
+            "preshear": test.preshear, "shear_points": test.shear_points,
+            "failure_kinds": [p.kind for p in test.points],
+            "wall_seconds": test.preshear_seconds + test.points_seconds,
+            "scaling": test.scaling,
+            "dimensionless_groups": {k: v for k, v in cell.scene.audit(
+                stress=SIGMA_PRE, warn=False).items() if k != "warnings"}})
+    return rows
+
+
+def _interval(value):
+    return "-" if value is None else f"[{value[0]:.3g}, {value[1]:.3g}]"
+
+
+def markdown(rows):
+    lines = ["| preset | phi_lin [deg] | cohesion [Pa] | sigma_c [Pa] | sigma_1 [Pa] | ffc | class |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(
+            f"| {r['preset']} | {r['phi_lin']:.1f} {_interval(r['phi_lin_interval'])} "
+            f"| {r['cohesion']:.0f} {_interval(r['cohesion_interval'])} "
+            f"| {r['sigma_c']:.0f} {_interval(r['sigma_c_interval'])} "
+            f"| {r['sigma_1']:.0f} {_interval(r['sigma_1_interval'])} "
+            f"| {r['ffc']:.2f} {_interval(r['ffc_interval'])} | {r['flowability']} |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    arguments = parser(__doc__.splitlines()[0], "results/yield_locus")
+    arguments.add_argument("--particles", type=int, default=None)
+    arguments.add_argument("--inertial", type=float, default=None)
+    arguments.add_argument("--seed", type=int, default=1)
+    arguments.add_argument("--above-tolerance", type=float, default=0.1,
+                           help="relative tolerance for a preshear point above the locus")
+    options = arguments.parse_args(argv)
+    out = output_folder(options.out)
+    particles = options.particles or (100 if options.quick else 200)
+    inertial = options.inertial or (1e-2 if options.quick else 1e-3)
+    failure_strain = 0.2 if options.quick else 0.3
+    start = time.perf_counter()
+    results = {}
+    with ProcessPoolExecutor(max_workers=2) as executor:
+        for name in PRESETS:
+            results[name] = run_preset(name, particles=particles, inertial=inertial,
+                                       seed=options.seed, executor=executor,
+                                       failure_strain=failure_strain,
+                                       above=options.above_tolerance)
+            print(f"{name}: {results[name][2].phi_lin:.1f} deg, "
+                  f"c = {results[name][2].cohesion:.0f} Pa")
+    rows = table_rows(results)
+    table = markdown(rows)
+    plot(results, out / "yield_locus.png")
+    with h5py.File(out / "yield_locus.h5", "w") as handle:
+        for name, (cell, test, locus) in results.items():
+            group = handle.create_group(name)
+            for key, values in test.preshear_record.items():
+                group[f"preshear/{key}"] = values
+            group["shear_points"] = np.array(test.shear_points)
+            group.attrs["scene"] = cell.scene.to_json()
+    from micro.dem.engine import Engine
+    from micro.dem.vtk import write_particles
+    for name, (cell, test, locus) in results.items():
+        engine = Engine(cell.scene)
+        engine.advance(1, observe=True)
+        write_particles(engine, out / f"yield_locus_{name}.vtu")
+    elapsed = time.perf_counter() - start
+    write_json(out / "yield_locus.json", {
+        "rows": rows, "markdown": table, "particles": particles, "inertial_number": inertial,
+        "sigma_pre": SIGMA_PRE, "thickness_convention": "L_z = mean diameter",
+        "wall_seconds": elapsed, "quick": options.quick})
+    print(table)
+    print(f"wall time {elapsed:.1f} s; wrote {out}/yield_locus.png, .json, .h5, .vtu")
+    headline({r["preset"]: {"phi_lin": r["phi_lin"], "cohesion": r["cohesion"], "ffc": r["ffc"]}
+              for r in rows})
+    return rows
+
+
+if __name__ == "__main__":
+    sys.exit(0 if main() else 1)
