@@ -333,8 +333,8 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
     phi = _check_locus(c, b)
     if above_tolerance is None:
         above_tolerance = _prediction_margin(sig, tau, c, b, sp)
-    elif not (np.isfinite(above_tolerance) and above_tolerance >= 0):
-        fail("above_tolerance", above_tolerance, ">= 0 Pa")
+    elif not above_tolerance >= 0:  # inf allowed: accept any preshear point above the locus
+        fail("above_tolerance", above_tolerance, ">= 0 Pa (inf accepts any)")
     above_tolerance = float(above_tolerance)
     circle, case = steady_state_circle(sp, tp, c, phi, above_tolerance=above_tolerance)
     if circle.centre <= 0:

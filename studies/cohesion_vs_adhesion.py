@@ -76,8 +76,9 @@ def main(argv=None):
                                        seed=options.seed, inertial=inertial)
             test = yield_test(cell, [f * SIGMA_PRE for f in (0.2, 0.4, 0.6, 0.8)],
                               executor=executor, failure_strain=0.2 if options.quick else 0.3)
-            locus = evaluate(test.preshear, test.shear_points,
-                             above_tolerance=0.1 * test.preshear[1])
+            # only the linearised locus (c, phi_lin) is used here, not the steady-state circle,
+            # so a preshear point above the fitted locus is accepted (its case is recorded)
+            locus = evaluate(test.preshear, test.shear_points, above_tolerance=np.inf)
             record = test.preshear_record
             late = record["strain"] >= 0.5 * record["strain"][-1]
             coordination = float(record["coordination"][late].mean())
@@ -96,6 +97,7 @@ def main(argv=None):
                          "coordination": coordination, "cohesion": locus.cohesion,
                          "cohesion_interval": locus.cohesion_interval,
                          "phi_lin": locus.phi_lin, "rumpf_cohesion": float(rumpf),
+                         "case": locus.case,
                          "shear_points": test.shear_points, "preshear": test.preshear})
             print(f"kc = {kc:.1e} N/m, f0 = {f0:.1e} N: |f_min| = {f_min:.3g} N, "
                   f"tau_c = {locus.cohesion:.0f} Pa (Rumpf {rumpf:.0f} Pa)")

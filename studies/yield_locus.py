@@ -74,8 +74,8 @@ def plot(results, path):
         axis.plot(locus.mohr_centre + locus.mohr_radius * np.cos(angles),
                   locus.mohr_radius * np.sin(angles), ":", color=color, lw=1)
     axis.set_xlim(0, 1.7 * SIGMA_PRE)
-    axis.set_ylim(0, None)
-    axis.set_aspect("equal", adjustable="datalim")
+    axis.set_ylim(0, 1.9 * SIGMA_PRE)
+    axis.set_aspect("equal", adjustable="box")  # Mohr circles drawn round
     axis.set_xlabel("normal stress sigma [Pa]")
     axis.set_ylabel("shear stress tau [Pa]")
     axis.set_title("Yield loci at sigma_pre = 3 kPa (squares: preshear; dotted: Mohr circles)",
