@@ -25,7 +25,9 @@ scalars = [time, dt, le_shift_since_rebuild, skin, explode_fraction]; counters =
 obs = [s_xx, s_xy, s_yx, s_yy (sum of f_a l_b, N m, compression positive), elastic energy [J],
 contacts, 0, 0]; record (P, 8) per pair = [f_n, f_tx, f_ty, branch, delta, f_hys, f_rx, f_ry];
 wall_obs (W, 4) = [normal force on wall (compression +) N, sum of branch stiffness N/m,
-contacts, 0]; wrecord (Q, 8) like record.
+contacts, 0]; wrecord (Q, 8) like record; wall_servo (W, 7) = [servo active, F* N,
+alpha = dt / tau, max_speed m/s, finite, s_lo m, s_hi m] (columns 4-6: the current extent of a
+finite wall, advanced by the tangential wall velocity in the kernel).
 """
 
 from __future__ import annotations
@@ -171,10 +173,14 @@ def pair_forces(p0, p1, position, velocity, radius, mass, omega, pair_i, pair_j,
 
 @inline
 def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, wxi, wxir,
-                wall_normal, wall_offset, wall_velocity, law, dt, force, torque, wall_force,
-                wall_obs, obs, wrecord, observe, source_version):
+                wall_normal, wall_offset, wall_velocity, wall_servo, law, dt, force, torque,
+                wall_force, wall_obs, obs, wrecord, observe, source_version):
     """Wall contacts: a wall is a body of infinite mass and radius, so a12 = 2 r_i and
-    m_eff = m_i; the contact normal is the wall normal (from the wall to the particle)."""
+    m_eff = m_i; the contact normal is the wall normal (from the wall to the particle).
+
+    A finite wall (wall_servo[w, 4] != 0) touches particle i only while
+    s_lo <= t . x_i <= s_hi, t = (-n_y, n_x), with the current extent [s_lo, s_hi] =
+    wall_servo[w, 5:7]; outside it the contact is treated as separated (history cleared)."""
     plastic = wdmax is not None
     friction = wxi is not None
     rolling = wxir is not None
@@ -185,6 +191,10 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
         ny = wall_normal[w, 1]
         gap = nx * position[i, 0] + ny * position[i, 1] - wall_offset[w]
         delta = radius[i] - gap
+        if delta > 0.0 and wall_servo[w, 4] != 0.0:
+            along = -ny * position[i, 0] + nx * position[i, 1]
+            if along < wall_servo[w, 5] or along > wall_servo[w, 6]:
+                delta = 0.0      # beyond an end of a finite wall: no contact (no end caps)
         if delta <= 0.0:
             if plastic:
                 wdmax[q] = 0.0
@@ -270,7 +280,8 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
 def servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, k1, dt):
     """Stress-controlled walls: v_n = alpha (F* - F) / (k_wall dt) = (F* - F) / (k_wall tau),
     |v_n| <= max_speed, with k_wall the summed branch stiffness of the wall's contacts; without
-    contacts the wall approaches at max_speed; wall_servo rows are [active, F* (N), alpha = dt / tau, max_speed (m/s)]."""
+    contacts the wall approaches at max_speed; wall_servo columns 0-3 are [active, F* (N),
+    alpha = dt / tau, max_speed (m/s)] (columns 4-6 hold a finite wall's extent)."""
     for w in range(wall_servo.shape[0]):
         if wall_servo[w, 0] == 0.0:
             continue
@@ -294,9 +305,12 @@ def servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, k1, dt):
 
 @inline
 def _after_drift(s, tmax, tbad, nt, n_walls, wall_velocity, wall_normal, wall_offset, wall_disp,
-                 box, scalars, dt, skin):
+                 wall_servo, box, scalars, dt, skin):
     """Serial part after a drift: explosion check, wall and Lees-Edwards motion, clock, and the
-    rebuild criterion. Returns a kernel code (CODE_DONE meaning: go on) and a particle."""
+    rebuild criterion. Returns a kernel code (CODE_DONE meaning: go on) and a particle.
+
+    A finite wall's extent moves by (v_w . t) dt, t = (-n_y, n_x); that tangential travel also
+    counts in its rebuild displacement (its list is cut to the extent widened by the skin)."""
     max_disp2 = 0.0
     for t in range(nt):
         if tbad[t] >= 0:
@@ -308,6 +322,11 @@ def _after_drift(s, tmax, tbad, nt, n_walls, wall_velocity, wall_normal, wall_of
         vn = wall_velocity[w, 0] * wall_normal[w, 0] + wall_velocity[w, 1] * wall_normal[w, 1]
         wall_offset[w] += vn * dt
         wall_disp[w] += abs(vn * dt)
+        if wall_servo[w, 4] != 0.0:
+            vt = -wall_velocity[w, 0] * wall_normal[w, 1] + wall_velocity[w, 1] * wall_normal[w, 0]
+            wall_servo[w, 5] += vt * dt
+            wall_servo[w, 6] += vt * dt
+            wall_disp[w] += abs(vt * dt)
         if wall_disp[w] > max_wall:
             max_wall = wall_disp[w]
     if box[7] != 0.0:
@@ -363,8 +382,8 @@ def _make_step(source_version: int, parallel: bool):
                             tmax[t] = md
                             tbad[t] = bad
                     code, bad = _after_drift(s, tmax, tbad, nt, n_walls, wall_velocity,
-                                             wall_normal, wall_offset, wall_disp, box, scalars,
-                                             dt, skin)
+                                             wall_normal, wall_offset, wall_disp, wall_servo,
+                                             box, scalars, dt, skin)
                     if code != CODE_DONE:
                         return code, s, bad
                 drifted = False
@@ -403,13 +422,13 @@ def _make_step(source_version: int, parallel: bool):
                     if tbuf is not None:
                         wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i,
                                     wdmax, wxi, wxir, wall_normal, wall_offset, wall_velocity,
-                                    law, dt, fbuf[0], tbuf[0], wall_force, wall_obs, obs,
-                                    wrecord, observe, SOURCE)
+                                    wall_servo, law, dt, fbuf[0], tbuf[0], wall_force, wall_obs,
+                                    obs, wrecord, observe, SOURCE)
                     else:
                         wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i,
                                     wdmax, wxi, wxir, wall_normal, wall_offset, wall_velocity,
-                                    law, dt, fbuf[0], None, wall_force, wall_obs, obs,
-                                    wrecord, observe, SOURCE)
+                                    wall_servo, law, dt, fbuf[0], None, wall_force, wall_obs,
+                                    obs, wrecord, observe, SOURCE)
                     servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, law[0], dt)
                 fuse = s < nsteps - 1
                 for t in prange(nt):
@@ -458,7 +477,8 @@ def _make_step(source_version: int, parallel: bool):
                     tmax[0] = md
                     tbad[0] = bad
                 code, bad = _after_drift(s, tmax, tbad, 1, n_walls, wall_velocity, wall_normal,
-                                         wall_offset, wall_disp, box, scalars, dt, skin)
+                                         wall_offset, wall_disp, wall_servo, box, scalars, dt,
+                                         skin)
                 if code != CODE_DONE:
                     return code, s, bad
             # ---- forces ------------------------------------------------------------------
@@ -482,8 +502,8 @@ def _make_step(source_version: int, parallel: bool):
                     wall_obs[w, c] = 0.0
             if n_walls > 0:
                 wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, wxi,
-                            wxir, wall_normal, wall_offset, wall_velocity, law, dt, force,
-                            torque, wall_force, wall_obs, obs, wrecord, observe, SOURCE)
+                            wxir, wall_normal, wall_offset, wall_velocity, wall_servo, law, dt,
+                            force, torque, wall_force, wall_obs, obs, wrecord, observe, SOURCE)
                 servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, law[0], dt)
             counters[0] += 1
             # ---- second half kick (fused with the next step's drift unless last) ---------

@@ -7,7 +7,8 @@ contact can be missed in between. Pairs are sorted by the key i n + j; history a
 (delta_max, tangential spring, rolling spring) are carried to the new list by matching keys
 (a linear merge of two sorted key arrays), so no history is lost by a rebuild.
 
-Wall lists hold (wall w, particle i) with key w n + i when n_w . x_i - offset_w - r_i < skin.
+Wall lists hold (wall w, particle i) with key w n + i when n_w . x_i - offset_w - r_i < skin
+(and, for a finite wall, its centre projection t . x_i lies within the extent widened by skin).
 
 ``box`` is the float array [lo_x, lo_y, L_x, L_y, periodic_x, periodic_y, le_offset,
 le_velocity] [m, m, m, m, -, -, m, m/s] shared with the force kernels.
@@ -215,26 +216,41 @@ def build_pairs(position, radius, box, skin, capacity_hint=0):
         capacity = int(count * 1.2) + 16
 
 
+@numba.njit(inline="always")
+def wall_listed(w, i, position, radius, wall_normal, wall_offset, wall_servo, skin):
+    """True when particle i belongs in wall w's Verlet list: n . x - offset - r < skin and, for a
+    finite wall (wall_servo[w, 4] != 0), s_lo - skin <= t . x <= s_hi + skin with
+    t = (-n_y, n_x) (the kernel adds the tangential wall travel to the rebuild criterion)."""
+    nx = wall_normal[w, 0]
+    ny = wall_normal[w, 1]
+    gap = nx * position[i, 0] + ny * position[i, 1] - wall_offset[w] - radius[i]
+    if not gap < skin:
+        return False
+    if wall_servo[w, 4] != 0.0:
+        s = -ny * position[i, 0] + nx * position[i, 1]
+        if s < wall_servo[w, 5] - skin or s > wall_servo[w, 6] + skin:
+            return False
+    return True
+
+
 @jit
-def build_wall_pairs(position, radius, wall_normal, wall_offset, skin):
-    """(wall, particle) lists with n . x - offset - r < skin, sorted by key w n + i."""
+def build_wall_pairs(position, radius, wall_normal, wall_offset, wall_servo, skin):
+    """(wall, particle) lists (:func:`wall_listed`), sorted by key w n + i.
+
+    ``wall_servo`` rows (W, 7): columns 4-6 = [finite, s_lo, s_hi] (the current extent)."""
     n = position.shape[0]
     nw = wall_normal.shape[0]
     count = 0
     for w in range(nw):
         for i in range(n):
-            gap = (wall_normal[w, 0] * position[i, 0] + wall_normal[w, 1] * position[i, 1]
-                   - wall_offset[w] - radius[i])
-            if gap < skin:
+            if wall_listed(w, i, position, radius, wall_normal, wall_offset, wall_servo, skin):
                 count += 1
     ow = np.empty(count, dtype=np.int64)
     oi = np.empty(count, dtype=np.int64)
     k = 0
     for w in range(nw):
         for i in range(n):
-            gap = (wall_normal[w, 0] * position[i, 0] + wall_normal[w, 1] * position[i, 1]
-                   - wall_offset[w] - radius[i])
-            if gap < skin:
+            if wall_listed(w, i, position, radius, wall_normal, wall_offset, wall_servo, skin):
                 ow[k] = w
                 oi[k] = i
                 k += 1

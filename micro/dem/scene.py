@@ -267,7 +267,16 @@ class Wall:
     contact law with a12 = 2 a_i (twice the reduced radius of a disc against a flat) and
     m_eff = m_i. ``velocity`` [m/s] is prescribed (tangential part: sliding; normal part: the
     wall moves); with a ``servo`` the normal part is set by stress control instead.
-    ``length`` [m] is the wall length for stresses (default: box extent along the wall).
+    ``length`` [m] is the wall length for stresses (default: the extent's length for a finite
+    wall, else the box extent along the wall).
+
+    ``extent`` = (t_lo, t_hi) [m] makes the wall a finite segment: the interval of the tangential
+    coordinate s = t . x, t = (-n_y, n_x), that the wall occupies at time 0. It moves with the
+    tangential wall velocity: s_lo(t) = t_lo + int (v_w . t) dt' (likewise s_hi). A particle
+    touches the wall only while the projection of its centre lies inside the current extent,
+    s_lo <= t . x_i <= s_hi; there are no end caps (a particle beyond an end does not touch the
+    wall, even if its rim overlaps the end point). ``None`` (default) is the infinite line and
+    costs nothing in the kernel.
     """
 
     normal: tuple[float, float]
@@ -275,6 +284,7 @@ class Wall:
     velocity: tuple[float, float] = (0.0, 0.0)
     servo: Servo | None = None
     length: float | None = None
+    extent: tuple[float, float] | None = None
 
     def __post_init__(self):
         n = finite_array("normal", self.normal, ndim=1)
@@ -291,6 +301,21 @@ class Wall:
             raise ParameterError("servo", self.servo, "a Servo instance or None")
         if self.length is not None:
             positive("length", self.length)
+        if self.extent is not None:
+            extent = finite_array("extent", self.extent, ndim=1)
+            if extent.shape != (2,):
+                raise ParameterError("extent", self.extent, "a pair (t_lo, t_hi) [m] or None")
+            if not extent[0] < extent[1]:
+                raise ParameterError("extent[0]", float(extent[0]),
+                                     f"< extent[1] = {float(extent[1]):g} m")
+            object.__setattr__(self, "extent", (float(extent[0]), float(extent[1])))
+            if self.length is None:
+                object.__setattr__(self, "length", float(extent[1] - extent[0]))
+
+    @property
+    def tangent(self) -> tuple[float, float]:
+        """t = (-n_y, n_x): the tangential axis of the extent."""
+        return (-self.normal[1], self.normal[0])
 
 
 @dataclass(frozen=True)
@@ -397,6 +422,11 @@ class Scene:
                 if self.box.periodic[axis] and abs(wall.normal[axis]) > 1e-12:
                     raise ParameterError(f"walls[{index}].normal", wall.normal,
                                          f"perpendicular to the periodic axis {axis}")
+                if (wall.extent is not None and self.box.periodic[axis]
+                        and abs(wall.tangent[axis]) > 1e-12):
+                    raise ParameterError(f"walls[{index}].extent", wall.extent,
+                                         f"None for a wall along the periodic axis {axis} "
+                                         "(an extent is not wrapped)")
         object.__setattr__(self, "walls", walls)
         if self.lees_edwards is not None:
             if not isinstance(self.lees_edwards, LeesEdwards):
@@ -587,7 +617,8 @@ class Scene:
                               p["thickness"], np.array(p["velocity"]),
                               np.array(p["angular_velocity"]))
         walls = tuple(Wall(tuple(w["normal"]), w["offset"], tuple(w["velocity"]),
-                           None if w["servo"] is None else Servo(**w["servo"]), w["length"])
+                           None if w["servo"] is None else Servo(**w["servo"]), w["length"],
+                           None if w.get("extent") is None else tuple(w["extent"]))
                       for w in data["walls"])
         b = data["box"]
         return cls(particles=particles, contact=contact,

@@ -14,7 +14,14 @@ delta_max            (P,) m              effects.plasticity
 spring               (P, 2) m            effects.friction (tangential spring xi)
 rolling_spring       (P, 2) m            effects.rolling
 wall_*               per wall contact    walls present (same history rules)
+wall_servo           (W, 7)              per wall: [servo active, F* N, dt/tau, v_max m/s,
+                                         finite, s_lo m, s_hi m] (columns 4-6: the
+                                         current extent of a finite wall, finite = 1)
 ===================  ==================  ===========================================
+
+``wall_extent`` is a view of ``wall_servo[:, 4:7]`` (the moving extent is state and is
+checkpointed; the servo columns are rebuilt from the scene, so a scene with a new servo target
+can continue a state).
 
 :meth:`State.arrays` / :meth:`State.from_arrays` give a flat dict for checkpoints; together with
 the scene it is everything needed to continue a run bit-identically.
@@ -73,15 +80,18 @@ class State:
         self.wall_normal = np.array([w.normal for w in walls], dtype=float).reshape(nw, 2)
         self.wall_offset = np.array([w.offset for w in walls], dtype=float)
         self.wall_velocity = np.array([w.velocity for w in walls], dtype=float).reshape(nw, 2)
-        self.wall_servo = np.zeros((nw, 4))
+        self.wall_servo = np.zeros((nw, 7))
+        for k, w in enumerate(walls):
+            if w.extent is not None:
+                self.wall_servo[k, 4:7] = (1.0, w.extent[0], w.extent[1])
         for k, w in enumerate(walls):
             if w.servo is not None:
                 t_c = np.pi * np.sqrt(scene.min_effective_mass
                                       / scene.kernel_contact.stiffest(2, eff.rotation))
                 vmax = w.servo.max_speed or 1e-3 * p.mean_diameter / t_c
                 alpha = scene.dt / (w.servo.relaxation_contacts * t_c)   # = dt / tau
-                self.wall_servo[k] = (1.0, w.servo.stress * scene.wall_length(k) * p.thickness,
-                                      alpha, vmax)
+                target = w.servo.stress * scene.wall_length(k) * p.thickness
+                self.wall_servo[k, :4] = (1.0, target, alpha, vmax)
         self.wall_force = np.zeros((nw, 2))
         self.wall_obs = np.zeros((nw, 4))
         self.wall_disp = np.zeros(nw)
@@ -126,7 +136,7 @@ class State:
         if self.wall_normal.shape[0]:
             old_key = self.wall_w * n + self.wall_i
             ww, wi = build_wall_pairs(self.position, self.radius, self.wall_normal,
-                                      self.wall_offset, self.scalars[3])
+                                      self.wall_offset, self.wall_servo, self.scalars[3])
             index = match_keys(old_key, ww * n + wi)
             for name in WALL_HISTORY:
                 setattr(self, name, carry_history(getattr(self, name), index))
@@ -140,8 +150,20 @@ class State:
     ARRAYS = ("position", "velocity", "force", "displacement", "omega", "torque", "angle",
               "pair_i", "pair_j", "delta_max", "spring", "rolling_spring", "wall_w", "wall_i",
               "wall_delta_max", "wall_spring", "wall_rolling_spring", "wall_offset",
-              "wall_velocity", "wall_force", "wall_obs", "wall_disp", "box", "scalars",
-              "counters")
+              "wall_velocity", "wall_force", "wall_obs", "wall_disp", "wall_extent", "box",
+              "scalars", "counters")
+    #: arrays a checkpoint may lack (written since finite walls exist; the scene's initial
+    #: extent is exact for the infinite walls of older files)
+    OPTIONAL_ARRAYS = ("wall_extent",)
+
+    @property
+    def wall_extent(self) -> np.ndarray:
+        """[finite, s_lo, s_hi] per wall [-, m, m]: a view of ``wall_servo[:, 4:7]``."""
+        return self.wall_servo[:, 4:7]
+
+    @wall_extent.setter
+    def wall_extent(self, value) -> None:
+        self.wall_servo[:, 4:7] = value
 
     def arrays(self) -> dict:
         """Every state array that is not None (copies)."""
@@ -154,7 +176,8 @@ class State:
     def from_arrays(cls, scene: Scene, arrays: dict) -> "State":
         state = cls(scene)
         for name in cls.ARRAYS:
-            if getattr(state, name) is None:
+            if getattr(state, name) is None or (name in cls.OPTIONAL_ARRAYS
+                                                 and name not in arrays):
                 continue
             value = np.array(arrays[name])
             setattr(state, name, value.astype(getattr(state, name).dtype))

@@ -1,0 +1,317 @@
+"""The 2D Jenike split cell (ASTM D6128 proportions, scaled to the particle count).
+
+Geometry (x to the right, y up, origin at the bottom-left inner corner)::
+
+        y_top  |                       |            upper ring: side walls x = u and
+               |                       |            x = W + u from y_gap to y_top (well
+         lid   |=======================|  <- servo  above the lid), driven at v in +x;
+               |      upper ring       |            u(t) = int v dt' is the shear displacement
+        y_gap  +.......................+
+               |      lower ring       |            lower ring: fixed side walls x = 0 and
+         0     |_______________________|            x = W from below the bottom to y_gap
+                        bottom
+
+The cell is W wide and filled to H = A / W with the packing area A = sum(pi r_i^2) / phi
+(phi the area fraction, porosity eps = 1 - phi). ASTM D6128's standard cell (95 mm bore, base
+and ring together about 35 mm high) has a filled-height-to-diameter ratio of about 0.37; in 2D
+that ratio fixes W = sqrt(A / 0.37), H = 0.37 W, and the two rings are equally high:
+y_gap = H / 2 (heights H / 2 each at the start; the upper one ends at the lid, which moves).
+
+Walls (indices in :class:`JenikeGeometry`): a fixed infinite bottom (normal +y); the lower ring
+side walls, finite (``Wall.extent``) from H below the bottom (past the corner) to y_gap; the
+upper ring side walls, finite from y_gap to y_top = y_gap + 2 H, moving at (v, 0) (for these
+vertical walls that is the normal direction); the lid, a finite wall of length W moving at v in x
+with a :class:`~micro.dem.scene.Servo` holding sigma on it; two rims that close the split plane
+once the rings are offset (finite walls have no end caps, and without them discs would be
+squeezed out through the open gap corners): the top face of the lower ring's right wall
+(y = y_gap, normal +y, x in [W, W + W], fixed) and the underside of the upper ring's left wall
+(y = y_gap, normal -y, x in [u - W, u], moving with the ring). The rims cover shear
+displacements 0 <= u <= W.
+
+Drive rate: the target inertial number I = gamma_dot d sqrt(rho / sigma) sets gamma_dot
+(:func:`micro.scenes.scaling.shear_rate_for`); the assumption is that the shear localises in a
+zone of height h_s = min(10 d, H) (``shear_zone_diameters``; a small cell shears over all of
+its height), so v = gamma_dot h_s [m/s]. The :class:`~micro.scenes.scaling.Scaling` record
+carries v as ``lab_velocity`` (the same rate over a shear zone of the same height; ASTM D6128
+shears at about 1-3 mm/min, i.e. I ~ 1e-6 for 3 um TiO2 at 3 kPa).
+
+Measurements (:func:`jenike_measurements`): the shear force the drive exerts on the upper ring,
+F_s = -sum_k F_x,k over its walls (side walls, lid and its rim; F_k is the force of the particles
+on wall k), tau = F_s / (W L_z); the lid normal force F_N (compression positive),
+sigma_lid = F_N / (W L_z); the lid height; the shear displacement u.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from micro.contact.parameters import ContactModel
+from micro.dem.neighbours import build_pairs
+from micro.dem.packing import _push_apart, random_packing
+from micro.dem.scene import (TIO2_DENSITY, Box, Effects, Particles, Scene, Servo,
+                             SizeDistribution, Wall)
+from micro.dem.walls import segment
+from micro.scenes.scaling import (Scaling, inertial_number, scale_for_shear, shear_rate_for,
+                                  stiffness_number, steps_per_unit_strain)
+from micro.validation import ParameterError, finite, in_range, positive
+
+#: filled height / cell diameter of the ASTM D6128 standard cell (about 35 mm / 95 mm)
+ASTM_HEIGHT_RATIO = 0.37
+#: the smallest ring height [mean diameters] for which a shear plane between rings makes sense
+MIN_RING_DIAMETERS = 3.0
+
+
+@dataclass(frozen=True)
+class JenikeGeometry:
+    """The cell's dimensions [m], drive and wall indices (into ``scene.walls``).
+
+    width W, lower_height and upper_height (H / 2 each at the start), y_gap (the split plane),
+    y_top (top of the upper side walls), thickness L_z, diameter (mean d), drive_velocity v
+    [m/s], shear_zone_height h_s [m]; bottom, lower_walls (left, right), upper_walls (left,
+    right), lid, lower_rim, upper_rim; scaling: the Scaling record (stiffness factor, kappa_s,
+    I, gamma_dot, lab-equivalent velocity).
+    """
+
+    width: float
+    lower_height: float
+    upper_height: float
+    y_gap: float
+    y_top: float
+    thickness: float
+    diameter: float
+    drive_velocity: float
+    shear_zone_height: float
+    scaling: Scaling
+    bottom: int = 0
+    lower_walls: tuple[int, int] = (1, 2)
+    upper_walls: tuple[int, int] = (3, 4)
+    lid: int = 5
+    lower_rim: int = 6
+    upper_rim: int = 7
+
+    @property
+    def upper_ring(self) -> tuple[int, ...]:
+        """The walls the drive moves: upper side walls, lid and the upper rim."""
+        return self.upper_walls + (self.lid, self.upper_rim)
+
+    @property
+    def lower_ring(self) -> tuple[int, ...]:
+        return (self.bottom,) + self.lower_walls + (self.lower_rim,)
+
+    @property
+    def area(self) -> float:
+        """W L_z [m^2]: the shear plane's area for tau and sigma."""
+        return self.width * self.thickness
+
+
+@dataclass(frozen=True)
+class JenikeReading:
+    """One reading of the cell (SI): shear_force F_s [N], tau [Pa], normal_force F_N [N],
+    sigma_lid [Pa], lid_height [m], shear_displacement u [m], lower_shear_force [N] (the x force
+    of the particles on the lower ring: -F_s in static balance)."""
+
+    shear_force: float
+    tau: float
+    normal_force: float
+    sigma_lid: float
+    lid_height: float
+    shear_displacement: float
+    lower_shear_force: float
+
+
+def _area_fraction(porosity, area_fraction) -> float:
+    """phi = 1 - eps from exactly one of ``porosity`` eps or ``area_fraction`` phi."""
+    if (porosity is None) == (area_fraction is None):
+        raise ParameterError("porosity/area_fraction", (porosity, area_fraction),
+                             "exactly one given (phi = 1 - eps)")
+    if porosity is not None:
+        return 1.0 - in_range("porosity", porosity, 0.1, 0.5)
+    return in_range("area_fraction", area_fraction, 0.5, 0.9)
+
+
+def _fit_into_cell(position, radius, width, height, tolerance, sweeps=3000):
+    """Move discs into 0 <= x +- r <= width, 0 <= y - r, y + r <= height and push overlapping
+    pairs apart (Jacobi sweeps, :func:`micro.dem.packing._push_apart`) until the largest pair
+    overlap is below ``tolerance`` [m] or ``sweeps`` run out. Returns the largest overlap."""
+    box = np.array([0.0, 0.0, width, height, 0.0, 0.0, 0.0, 0.0])
+    skin = 0.3 * 2.0 * float(radius.mean())
+    worst = math.inf
+    for sweep in range(sweeps):
+        np.clip(position[:, 0], radius, width - radius, out=position[:, 0])
+        np.clip(position[:, 1], radius, height - radius, out=position[:, 1])
+        if sweep % 10 == 0:
+            pi, pj = build_pairs(position, radius, box, skin)
+        worst = _push_apart(position, radius, pi, pj, box, 0.8)
+        if worst < tolerance:
+            break
+    np.clip(position[:, 0], radius, width - radius, out=position[:, 0])
+    np.clip(position[:, 1], radius, height - radius, out=position[:, 1])
+    return worst
+
+
+def _walls(width, y_gap, y_top, lid_y, drive, servo, rim) -> tuple:
+    """The eight walls in the index order of :class:`JenikeGeometry` (module docstring)."""
+    below = -2.0 * y_gap
+    v = (drive, 0.0)
+    return (Wall((0.0, 1.0), 0.0),
+            segment((1.0, 0.0), (0.0, below), (0.0, y_gap)),
+            segment((-1.0, 0.0), (width, below), (width, y_gap)),
+            segment((1.0, 0.0), (0.0, y_gap), (0.0, y_top), velocity=v),
+            segment((-1.0, 0.0), (width, y_gap), (width, y_top), velocity=v),
+            segment((0.0, -1.0), (0.0, lid_y), (width, lid_y), velocity=v, servo=servo),
+            segment((0.0, 1.0), (width, y_gap), (width + rim, y_gap)),
+            segment((0.0, -1.0), (-rim, y_gap), (0.0, y_gap), velocity=v))
+
+
+def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
+                porosity: float | None = None, area_fraction: float | None = None,
+                seed: int = 0, inertial: float = 1e-3, kappa_s: float | None = 1e3,
+                effects: Effects = Effects(), sizes: SizeDistribution = SizeDistribution(),
+                density: float = TIO2_DENSITY, height_ratio: float = ASTM_HEIGHT_RATIO,
+                shear_zone_diameters: float = 10.0, relaxation_contacts: float = 2.0,
+                lid_speed: float = 1e-2, max_overlap: float = 1e-2,
+                name: str = "jenike") -> tuple[Scene, JenikeGeometry]:
+    """A 2D Jenike cell of ``n_particles`` discs under the lid stress ``sigma`` [Pa].
+
+    ``model`` holds the physical contact parameters; with ``kappa_s`` (default 1e3) it is scaled
+    by :func:`micro.scenes.scaling.scale_for_shear` to the stiffness number
+    kappa_s = k1 / (sigma L_z); ``kappa_s=None`` takes it as given. The drive velocity
+    v = gamma_dot h_s follows from the inertial number ``inertial`` (module docstring); the scene
+    is built with the drive on (use :func:`set_drive` to consolidate first). The lid's servo has
+    relaxation time ``relaxation_contacts`` t_c and approach speed ``lid_speed`` d / t_c.
+    The default 2 t_c is faster than the engine's 10 t_c: the servo's force lag behind a
+    dilatancy rate v_dil is dF / F* = k_wall tau v_dil / F*, which grows like sqrt(kappa_s) I;
+    measured on 200 discs (kappa_s = 1e3, mu = 0.5, sigma = 3 kPa) the mean lid stress over
+    u = 2-6 d was +8 % (I = 1e-3) and +39 % (I = 3e-3) off sigma with 10 t_c, and within 3 %
+    with 1.5-3 t_c (stable; the mean over 1 d of travel scatters by up to +-16 %).
+    ``porosity`` eps or ``area_fraction`` phi = 1 - eps (exactly one) sets the packing area;
+    the random packing (:func:`micro.dem.packing.random_packing`) is moved into the cell and
+    its overlaps relaxed to below ``max_overlap`` d. Returns ``(scene, geometry)``.
+    """
+    if not isinstance(model, ContactModel):
+        raise ParameterError("model", model, "a ContactModel")
+    sigma = positive("sigma", sigma)
+    if not isinstance(n_particles, (int, np.integer)) or isinstance(n_particles, bool):
+        raise ParameterError("n_particles", n_particles, "an int")
+    phi = _area_fraction(porosity, area_fraction)
+    in_range("inertial", inertial, 0.0, 1.0, low_open=True)
+    ratio = in_range("height_ratio", height_ratio, 0.1, 2.0)
+    d = sizes.mean
+    # H / 2 >= MIN_RING_DIAMETERS d with H^2 = ratio A and A = n pi <d^2> / (4 phi)
+    mean_d2 = d**2 + (sizes.spread**2 / 3.0 if sizes.kind == "uniform" else sizes.spread**2)
+    n_min = math.ceil((2.0 * MIN_RING_DIAMETERS * d)**2 / ratio * 4.0 * phi / (math.pi * mean_d2))
+    if n_particles < n_min:
+        raise ParameterError("n_particles", n_particles,
+                             f">= {n_min} (each ring at least {MIN_RING_DIAMETERS:g} diameters "
+                             f"high at area fraction {phi:g}, height ratio {ratio:g})")
+    positive("shear_zone_diameters", shear_zone_diameters)
+    positive("lid_speed", lid_speed)
+    packing, periodic = random_packing(int(n_particles), phi, sizes=sizes, aspect=1.0 / ratio,
+                                       seed=seed, max_overlap=max_overlap, density=density)
+    width, height = (float(v) for v in periodic.length)
+    position = np.array(packing.position)
+    d = packing.mean_diameter
+    _fit_into_cell(position, packing.radius, width, height, max_overlap * d)
+    particles = Particles(position, packing.radius, density=packing.density,
+                          thickness=packing.thickness)
+    if kappa_s is None:
+        scaled = model
+        rate = shear_rate_for(inertial, d, packing.density, sigma)
+    else:
+        scaled, record = scale_for_shear(model, sigma=sigma, diameter=d,
+                                         density=packing.density,
+                                         thickness=packing.thickness, kappa_s=kappa_s,
+                                         inertial=inertial)
+        rate = record.shear_rate
+    zone = min(shear_zone_diameters * d, height)
+    drive = rate * zone
+    physical = stiffness_number(model.normal.k1, sigma, packing.thickness)
+    scaling = Scaling(
+        stiffness_factor=1.0 if kappa_s is None else kappa_s / physical,
+        kappa_s_physical=physical,
+        kappa_s=stiffness_number(scaled.normal.k1, sigma, packing.thickness),
+        inertial_number=inertial_number(rate, d, packing.density, sigma), shear_rate=rate,
+        shear_band_height=zone, lab_velocity=drive,
+        steps_per_unit_strain=steps_per_unit_strain(
+            stiffness_number(scaled.normal.k1, sigma, packing.thickness), inertial))
+    y_gap = 0.5 * height
+    y_top = y_gap + 2.0 * height
+    lid_y = float(np.max(position[:, 1] + packing.radius))     # the lid rests on the top disc
+    # the servo's approach speed lid_speed d / t_c (t_c from the scene, as in State)
+    probe = Scene(particles, scaled, Box((-width, -height), (3 * width, y_top), (False, False)),
+                  effects=effects)
+    t_c = math.pi * math.sqrt(probe.min_effective_mass
+                              / probe.kernel_contact.stiffest(2, effects.rotation))
+    servo = Servo(sigma, relaxation_contacts=relaxation_contacts, max_speed=lid_speed * d / t_c)
+    walls = _walls(width, y_gap, y_top, lid_y, drive, servo, rim=width)
+    scene = Scene(particles, scaled, Box((-width, -height), (3.0 * width, y_top),
+                                         (False, False)),
+                  effects=effects, walls=walls, name=name)
+    geometry = JenikeGeometry(width=width, lower_height=y_gap, upper_height=height - y_gap,
+                              y_gap=y_gap, y_top=y_top, thickness=packing.thickness,
+                              diameter=d, drive_velocity=drive, shear_zone_height=zone,
+                              scaling=scaling)
+    return scene, geometry
+
+
+def set_drive(engine, geometry: JenikeGeometry, velocity: float) -> None:
+    """Set the x velocity [m/s] of the upper ring (side walls, lid, upper rim) in a running
+    engine; 0 holds the ring still (consolidation), ``geometry.drive_velocity`` shears. The
+    lid keeps its servo-controlled normal (y) velocity."""
+    v = finite("velocity", velocity)
+    for k in geometry.upper_ring:
+        engine.state.wall_velocity[k, 0] = v
+
+
+def jenike_measurements(engine, geometry: JenikeGeometry) -> JenikeReading:
+    """The cell's reading after the last step (instantaneous wall forces, module docstring).
+
+    F_s = -sum_{k in upper ring} F_x,k [N], tau = F_s / (W L_z) [Pa];
+    F_N = -F_lid . n_lid [N] (compression positive), sigma_lid = F_N / (W L_z) [Pa];
+    lid height = -offset_lid [m] (normal (0, -1)); u = x of the upper-left wall [m]."""
+    s = engine.state
+    force = s.wall_force
+    shear = -float(sum(force[k, 0] for k in geometry.upper_ring))
+    lower = float(sum(force[k, 0] for k in geometry.lower_ring))
+    lid = geometry.lid
+    normal = -float(force[lid] @ s.wall_normal[lid])
+    return JenikeReading(shear_force=shear, tau=shear / geometry.area, normal_force=normal,
+                         sigma_lid=normal / geometry.area,
+                         lid_height=-float(s.wall_offset[lid]),
+                         shear_displacement=float(s.wall_offset[geometry.upper_walls[0]]),
+                         lower_shear_force=lower)
+
+
+def consolidate(engine, geometry: JenikeGeometry, steps: int) -> JenikeReading:
+    """Hold the upper ring still (drive 0) for ``steps`` steps while the lid servo brings the
+    packing to sigma; the drive is left off. Returns the last reading."""
+    set_drive(engine, geometry, 0.0)
+    engine.advance(int(positive("steps", steps)), observe=False)
+    return jenike_measurements(engine, geometry)
+
+
+def shear(engine, geometry: JenikeGeometry, displacement: float, *,
+          samples_per_diameter: int = 50) -> dict:
+    """Drive the upper ring at ``geometry.drive_velocity`` until it has travelled a further
+    ``displacement`` [m]; read the cell ``samples_per_diameter`` times per mean diameter of
+    travel. Returns arrays [SI] keyed like :class:`JenikeReading` plus "step"."""
+    positive("displacement", displacement)
+    set_drive(engine, geometry, geometry.drive_velocity)
+    dt = engine.scene.dt
+    chunk = max(1, int(geometry.diameter / (geometry.drive_velocity * dt)
+                       / int(positive("samples_per_diameter", samples_per_diameter))))
+    start = jenike_measurements(engine, geometry).shear_displacement
+    rows, steps = [], []
+    while True:
+        engine.advance(chunk, observe=False)
+        rows.append(jenike_measurements(engine, geometry))
+        steps.append(engine.state.step)
+        if rows[-1].shear_displacement - start >= displacement:
+            break
+    out = {name: np.array([getattr(r, name) for r in rows])
+           for name in JenikeReading.__dataclass_fields__}
+    out["step"] = np.array(steps)
+    return out

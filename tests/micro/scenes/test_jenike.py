@@ -1,0 +1,163 @@
+"""The 2D Jenike split cell: geometry, servo lid in steady shear, tau / sigma of a frictional
+cohesionless packing, containment, bad input.
+
+One small cell (200 discs, kappa_s = 1e3, I = 2e-3) is built once per module and sheared once
+(about 5 s of kernel time on one core after compilation); the assertions share that run.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from micro.contact import table1_preset
+from micro.dem.engine import Engine
+from micro.dem.scene import Effects, Scene
+from micro.scenes.jenike import (ASTM_HEIGHT_RATIO, consolidate, jenike_cell,
+                                 jenike_measurements, set_drive, shear)
+from micro.validation import ParameterError
+
+SIGMA = 3e3                      # Pa
+MODEL = table1_preset("hooke")   # k1 = k2 = kc = 1e8 N/m physical, mu = 0.5 (scaled below)
+COHESIONLESS = Effects(adhesion=False, plasticity=False, friction=True, rotation=True,
+                       damping=True)
+N = 200
+
+
+def _cell(**changes):
+    options = dict(model=MODEL, sigma=SIGMA, porosity=0.18, seed=2, inertial=2e-3,
+                   kappa_s=1e3, effects=COHESIONLESS)
+    options.update(changes)
+    return jenike_cell(N, **options)
+
+
+@pytest.fixture(scope="module")
+def sheared():
+    scene, geometry = _cell()
+    engine = Engine(scene)
+    start = consolidate(engine, geometry, 60_000)
+    record = shear(engine, geometry, 6.0 * geometry.diameter)
+    return scene, geometry, engine, start, record
+
+
+def test_scene_builds_and_validates():
+    scene, g = _cell()
+    d = g.diameter
+    area = float(np.sum(np.pi * scene.particles.radius**2)) / 0.82
+    assert math.isclose(g.width, math.sqrt(area / ASTM_HEIGHT_RATIO), rel_tol=1e-9)
+    assert math.isclose(g.lower_height + g.upper_height, ASTM_HEIGHT_RATIO * g.width,
+                        rel_tol=1e-9)
+    assert g.lower_height == g.upper_height == g.y_gap
+    assert len(scene.walls) == 8
+    lid = scene.walls[g.lid]
+    assert lid.servo is not None and lid.servo.stress == SIGMA and lid.length == g.width
+    for k in g.upper_ring:
+        assert scene.walls[k].velocity == (g.drive_velocity, 0.0)
+    for k in g.lower_ring:
+        assert scene.walls[k].velocity == (0.0, 0.0)
+    # side walls end at the split plane: lower ones below it, upper ones above it
+    left_low, left_up = scene.walls[g.lower_walls[0]], scene.walls[g.upper_walls[0]]
+    assert left_low.extent[1] == pytest.approx(g.y_gap) == left_up.extent[0]
+    # drive: v = gamma_dot h_s with h_s = min(10 d, H); I recorded in the scaling
+    assert g.shear_zone_height == pytest.approx(min(10 * d, 2 * g.y_gap))
+    assert g.drive_velocity == pytest.approx(g.scaling.shear_rate * g.shear_zone_height)
+    assert g.scaling.inertial_number == pytest.approx(2e-3)
+    assert g.scaling.kappa_s == pytest.approx(1e3)
+    # particles inside the lower/upper rings, none overlapping a wall
+    x, y = scene.particles.position.T
+    r = scene.particles.radius
+    assert np.all(x - r >= -1e-12 * d) and np.all(x + r <= g.width * (1 + 1e-12))
+    assert np.all(y - r >= -1e-12 * d)
+    again = Scene.from_json(scene.to_json())
+    assert again.walls[g.upper_rim].extent == scene.walls[g.upper_rim].extent
+
+
+def test_consolidation_reaches_sigma_with_the_ring_at_rest(sheared):
+    # tolerance 3 %: after 60,000 steps (about 1,000 contact times) at rest the lid stress has
+    # settled (measured 3,001 Pa); instantaneous readings of ~20 lid contacts
+    scene, g, engine, start, record = sheared
+    assert start.shear_displacement == 0.0
+    assert abs(start.sigma_lid / SIGMA - 1.0) < 0.03
+
+
+def test_servo_holds_the_lid_stress_in_steady_shear(sheared):
+    # steady window u = 2-6 d (the first ~2 d are the dilatant transient). Tolerance 10 %:
+    # measured -2.4 % on this cell, +1.7 % and +1.4 % with seeds 3 and 4, +1.4 % for 300 discs
+    # at I = 1e-3; means over 1 d of travel scatter by up to +-16 % (about 20 lid contacts),
+    # so only the 4-d mean is held to 10 %
+    scene, g, engine, start, record = sheared
+    u = (record["shear_displacement"] - start.shear_displacement) / g.diameter
+    steady = u >= 2.0
+    assert steady.sum() > 100
+    sigma = record["sigma_lid"][steady].mean()
+    assert abs(sigma / SIGMA - 1.0) < 0.10
+
+
+def test_shear_stress_is_frictional(sheared):
+    # mu = 0.5, cohesionless, rotation on: a 2D disc packing shears at an effective friction of
+    # about 0.3-0.5 (measured 0.42 here, 0.34-0.40 with other seeds); the physical range
+    # 0.2-0.8 is asserted. The lower ring carries the opposite x force (balance to 10 %, measured
+    # 0.98-1.04: the difference is the discs' inertia)
+    scene, g, engine, start, record = sheared
+    u = (record["shear_displacement"] - start.shear_displacement) / g.diameter
+    steady = u >= 2.0
+    tau = record["tau"][steady].mean()
+    sigma = record["sigma_lid"][steady].mean()
+    assert tau > 0
+    assert 0.2 < tau / sigma < 0.8
+    lower = record["lower_shear_force"][steady].mean() / g.area
+    assert abs(lower / tau - 1.0) < 0.10
+
+
+def test_nothing_escapes_and_no_nan(sheared):
+    scene, g, engine, start, record = sheared
+    s = engine.state
+    assert np.isfinite(s.position).all() and np.isfinite(s.velocity).all()
+    for key in ("tau", "sigma_lid", "lid_height"):
+        assert np.isfinite(record[key]).all()
+    reading = jenike_measurements(engine, g)
+    u = reading.shear_displacement
+    assert u >= 6.0 * g.diameter
+    x, y = s.position.T
+    lower = (y <= g.y_gap) & (x >= 0.0) & (x <= g.width)
+    upper = (y >= g.y_gap) & (x >= u) & (x <= g.width + u) & (y <= reading.lid_height)
+    assert np.all(lower | upper)
+    # the lid stays near the filled height (dilatancy of a few per cent at most)
+    assert 0.9 < reading.lid_height / (2.0 * g.y_gap) < 1.15
+
+
+def test_set_drive_holds_and_moves_the_ring():
+    scene, g = _cell()
+    engine = Engine(scene)
+    set_drive(engine, g, 0.0)
+    engine.advance(200)
+    assert jenike_measurements(engine, g).shear_displacement == 0.0
+    set_drive(engine, g, g.drive_velocity)
+    engine.advance(100)
+    expected = 100 * scene.dt * g.drive_velocity
+    assert jenike_measurements(engine, g).shear_displacement == pytest.approx(expected)
+    # the lid and the upper rim's extents moved with the ring (t = (1, 0) for normal -y)
+    assert engine.state.wall_extent[g.lid, 1] == pytest.approx(expected, abs=1e-12 * g.width)
+
+
+@pytest.mark.parametrize("changes, name", [
+    (dict(sigma=-1.0), "sigma"),
+    (dict(sigma=0.0), "sigma"),
+    (dict(porosity=None), "porosity/area_fraction"),
+    (dict(area_fraction=0.8), "porosity/area_fraction"),
+    (dict(porosity=0.9), "porosity"),
+    (dict(inertial=0.0), "inertial"),
+    (dict(model="hooke"), "model"),
+])
+def test_bad_input_names_the_parameter(changes, name):
+    with pytest.raises(ParameterError) as info:
+        _cell(**changes)
+    assert info.value.name == name
+
+
+def test_too_few_particles():
+    with pytest.raises(ParameterError, match="n_particles") as info:
+        jenike_cell(50, model=MODEL, sigma=SIGMA, porosity=0.18)
+    assert "diameters" in info.value.allowed
+    with pytest.raises(ParameterError, match="n_particles"):
+        jenike_cell(200.5, model=MODEL, sigma=SIGMA, porosity=0.18)
