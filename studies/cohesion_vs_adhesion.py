@@ -24,7 +24,8 @@ the 2D counterpart of Rumpf's (1 - eps)/eps F / d^2. On a Mohr-Coulomb locus the
 c = sigma_t tan(phi_lin), so the estimate is tau_c,Rumpf = tan(phi_lin) phi Z |f_min| /
 (pi d L_z), drawn beside the DEM points (phi, Z of the presheared packing).
 
-Writes ``cohesion_vs_adhesion.png``, ``.json`` and ``.h5``; the last line is a JSON object with
+Writes ``cohesion_vs_adhesion.png``, ``.json``, ``.h5`` and the presheared packing of the most
+adhesive law as VTK (``cohesion_vs_adhesion_strongest_*.vtu``); the last line is a JSON object with
 the fitted slope and intercept.
 """
 
@@ -41,6 +42,7 @@ from scipy import stats
 
 from homogenize.yield_locus import evaluate
 from micro.contact import ContactModel, FrictionParameters, LudingParameters
+from micro.dem.vtk import export
 from micro.scenes.periodic_shear import periodic_shear_cell
 from micro.scenes.yield_test import yield_test
 from studies.common import headline, output_folder, parser, write_json
@@ -69,7 +71,7 @@ def main(argv=None):
     particles = 100 if options.quick else 200
     inertial = 1e-2 if options.quick else 1e-3
     start = time.perf_counter()
-    rows = []
+    rows, tests = [], []
     with ProcessPoolExecutor(max_workers=2) as executor:
         for kc, f0 in laws(options.quick):
             cell = periodic_shear_cell(model_for(kc, f0), sigma=SIGMA_PRE, particles=particles,
@@ -79,6 +81,7 @@ def main(argv=None):
             # only the linearised locus (c, phi_lin) is used here, not the steady-state circle,
             # so a preshear point above the fitted locus is accepted (its case is recorded)
             locus = evaluate(test.preshear, test.shear_points, above_tolerance=np.inf)
+            tests.append(test)
             record = test.preshear_record
             late = record["strain"] >= 0.5 * record["strain"][-1]
             coordination = float(record["coordination"][late].mean())
@@ -127,6 +130,10 @@ def main(argv=None):
     axis.legend(fontsize=7.5)
     figure.savefig(out / "cohesion_vs_adhesion.png", dpi=130)
     plt.close(figure)
+    strongest = max(range(len(rows)), key=lambda k: rows[k]["f_min"])
+    engine = tests[strongest].preshear_engine()
+    engine.advance(1, observe=True)
+    export(engine, out, stem="cohesion_vs_adhesion_strongest")
     with h5py.File(out / "cohesion_vs_adhesion.h5", "w") as handle:
         for key in ("kc", "f0", "f_min", "cohesion", "rumpf_cohesion", "coordination",
                     "area_fraction"):

@@ -17,7 +17,7 @@ Conventions: 2D discs of thickness L_z = mean diameter (3 um); a stress is a for
 compare up to that convention. Stiffnesses are scaled to kappa_s = 1e3 and the rate set by the
 inertial number (DESIGN section 5; both recorded). Writes ``yield_locus.png``,
 ``yield_locus.json`` (table + loci + scaling), ``yield_locus.h5`` (shear records) and
-``yield_locus_<preset>.vtu`` (the presheared packing).
+``yield_locus_<preset>_*.vtu`` (the presheared packing: particles and contact network).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ import numpy as np
 from homogenize.yield_locus import evaluate
 from micro.contact import table1_preset
 from micro.contact.presets import DEFAULT_F0
+from micro.dem.vtk import export
 from micro.scenes.periodic_shear import periodic_shear_cell
 from micro.scenes.yield_test import yield_test
 from studies.common import headline, output_folder, parser, write_json
@@ -153,12 +154,10 @@ def main(argv=None):
                 group[f"preshear/{key}"] = values
             group["shear_points"] = np.array(test.shear_points)
             group.attrs["scene"] = cell.scene.to_json()
-    from micro.dem.engine import Engine
-    from micro.dem.vtk import write_particles
     for name, (cell, test, locus) in results.items():
-        engine = Engine(cell.scene)
+        engine = test.preshear_engine()
         engine.advance(1, observe=True)
-        write_particles(engine, out / f"yield_locus_{name}.vtu")
+        export(engine, out, stem=f"yield_locus_{name}")
     elapsed = time.perf_counter() - start
     write_json(out / "yield_locus.json", {
         "rows": rows, "markdown": table, "particles": particles, "inertial_number": inertial,

@@ -55,6 +55,13 @@ class YieldTest:
     points_seconds: float
     scaling: dict
     preshear_record: dict = field(repr=False)
+    preshear_checkpoint: tuple = field(repr=False, default=())  # (scene JSON, state arrays)
+
+    def preshear_engine(self) -> Engine:
+        """An engine at the preshear end state (for export or further runs)."""
+        scene_json, arrays = self.preshear_checkpoint
+        scene = Scene.from_json(scene_json)
+        return Engine(scene, state=State.from_arrays(scene, arrays))
 
     @property
     def shear_points(self) -> list[tuple[float, float]]:
@@ -140,4 +147,5 @@ def yield_test(cell: ShearCell, shear_sigmas, *, executor: Executor | None = Non
     return YieldTest(preshear=(sigma_pre, steady.tau), steady_strain=steady.strain,
                      points=points, preshear_seconds=preshear_seconds,
                      points_seconds=time.perf_counter() - start,
-                     scaling=cell.scaling.to_dict(), preshear_record=record)
+                     scaling=cell.scaling.to_dict(), preshear_record=record,
+                     preshear_checkpoint=(scene_json, arrays))

@@ -4,6 +4,7 @@ import json
 
 import h5py
 import matplotlib.image
+import meshio
 import numpy as np
 
 from studies import cohesion_vs_adhesion
@@ -25,3 +26,4 @@ def test_cohesion_follows_the_maximal_attraction(tmp_path, capsys):
     with h5py.File(tmp_path / "cohesion_vs_adhesion.h5") as handle:
         assert handle["cohesion"].shape == (len(rows),)
     assert matplotlib.image.imread(tmp_path / "cohesion_vs_adhesion.png").shape[0] > 300
+    assert meshio.read(tmp_path / "cohesion_vs_adhesion_strongest_particles.vtu").points.shape[0] == 100

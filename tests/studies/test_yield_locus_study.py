@@ -27,5 +27,5 @@ def test_yield_locus_study_quick(tmp_path, capsys):
         assert handle["hooke/shear_points"].shape == (4, 2)
     image = matplotlib.image.imread(tmp_path / "yield_locus.png")
     assert image.shape[0] > 300 and image.shape[1] > 300
-    mesh = meshio.read(tmp_path / "yield_locus_hooke.vtu")
+    mesh = meshio.read(tmp_path / "yield_locus_hooke_particles.vtu")
     assert mesh.points.shape[0] == 100
