@@ -69,6 +69,31 @@ CODE_EXPLODED = 2
 
 
 @inline
+def contact_energy(f_hys, k_branch, law, friction, rolling, x0, x1, r0, r1):
+    """Elastic energy of one contact [J]: f_hys^2 / (2 k_branch) + k_t |xi|^2 / 2
+    (+ k_r |xi_r|^2 / 2), for the observables."""
+    energy = 0.5 * f_hys * f_hys / k_branch
+    if friction:
+        energy += 0.5 * law[6] * (x0 * x0 + x1 * x1)
+    if rolling:
+        energy += 0.5 * law[10] * (r0 * r0 + r1 * r1)
+    return energy
+
+
+@inline
+def record_contact(record, row, f_n, ftx, fty, branch, delta, f_hys, frx, fry):
+    """One row of the per-contact record: f_n, f_t (x, y), branch, overlap, f_hys, f_r (x, y)."""
+    record[row, 0] = f_n
+    record[row, 1] = ftx
+    record[row, 2] = fty
+    record[row, 3] = branch
+    record[row, 4] = delta
+    record[row, 5] = f_hys
+    record[row, 6] = frx
+    record[row, 7] = fry
+
+
+@inline
 def pair_forces(p0, p1, position, velocity, radius, mass, omega, pair_i, pair_j, dmax, xi, xir,
                 law, box, dt, force, torque, obs, record, observe, source_version):
     """Pair contacts p0..p1-1: forces (and torques) into ``force``/``torque``, history updated
@@ -154,21 +179,9 @@ def pair_forces(p0, p1, position, velocity, radius, mass, omega, pair_i, pair_j,
             obs[1] += fx * dy
             obs[2] += fy * dx
             obs[3] += fy * dy
-            energy = 0.5 * f_hys * f_hys / k_branch
-            if friction:
-                energy += 0.5 * law[6] * (x0 * x0 + x1 * x1)
-            if rolling:
-                energy += 0.5 * law[10] * (r0 * r0 + r1 * r1)
-            obs[4] += energy
+            obs[4] += contact_energy(f_hys, k_branch, law, friction, rolling, x0, x1, r0, r1)
             obs[5] += 1.0
-            record[p, 0] = f_n
-            record[p, 1] = ftx
-            record[p, 2] = fty
-            record[p, 3] = branch
-            record[p, 4] = delta
-            record[p, 5] = f_hys
-            record[p, 6] = frx
-            record[p, 7] = fry
+            record_contact(record, p, f_n, ftx, fty, branch, delta, f_hys, frx, fry)
 
 
 @inline
@@ -259,21 +272,9 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
             obs[1] += fx * ny * gap
             obs[2] += fy * nx * gap
             obs[3] += fy * ny * gap
-            energy = 0.5 * f_hys * f_hys / k_branch
-            if friction:
-                energy += 0.5 * law[6] * (x0 * x0 + x1 * x1)
-            if rolling:
-                energy += 0.5 * law[10] * (r0 * r0 + r1 * r1)
-            obs[4] += energy
+            obs[4] += contact_energy(f_hys, k_branch, law, friction, rolling, x0, x1, r0, r1)
             obs[6] += 1.0
-            wrecord[q, 0] = f_n
-            wrecord[q, 1] = ftx
-            wrecord[q, 2] = fty
-            wrecord[q, 3] = branch
-            wrecord[q, 4] = delta
-            wrecord[q, 5] = f_hys
-            wrecord[q, 6] = frx
-            wrecord[q, 7] = fry
+            record_contact(wrecord, q, f_n, ftx, fty, branch, delta, f_hys, frx, fry)
 
 
 @inline
