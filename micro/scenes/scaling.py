@@ -59,7 +59,10 @@ class Scaling:
     stiffness_factor s [-]; kappa_s_physical, kappa_s [-]; inertial_number I [-];
     shear_rate [1/s]; shear_band_height [m] (for the lab-rate equivalent);
     lab_velocity [m/s]: the wall velocity that gives the same shear rate over the band height;
-    steps_per_unit_strain [-].
+    steps_per_unit_strain [-]: the estimate N_c sqrt(kappa_s) / (pi I) of DESIGN section 5; the
+    real count 1 / (gamma_dot dt) of a disc packing at t_c / 50 is about 2.7 times larger
+    (measured 1.36e5 against 5.0e4 at kappa_s = 1e3, I = 1e-2), because t_c uses the smallest
+    effective mass and the stiffest branch.
     """
 
     stiffness_factor: float
