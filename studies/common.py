@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from pathlib import Path
 
 import matplotlib
@@ -22,19 +24,29 @@ def parser(description: str, default_out: str) -> argparse.ArgumentParser:
     return result
 
 
+def add_executor_options(arguments: argparse.ArgumentParser) -> None:
+    """``--workers N`` (process pool size) and ``--scheduler ADDRESS`` (dask.distributed)."""
+    arguments.add_argument("--workers", type=int, default=2,
+                           help="processes of the local pool (default: %(default)s)")
+    arguments.add_argument("--scheduler", default=None,
+                           help="address of a dask.distributed scheduler to run the DEM runs on")
+
+
 def output_folder(path) -> Path:
     folder = Path(path)
     folder.mkdir(parents=True, exist_ok=True)
     return folder
 
 
-def _plain(value):
+def plain(value):
+    """``value`` with numpy arrays and scalars as lists and Python numbers (for JSON); NaN
+    becomes None and an infinity the string "inf" / "-inf"."""
     if isinstance(value, dict):
-        return {key: _plain(item) for key, item in value.items()}
+        return {key: plain(item) for key, item in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_plain(item) for item in value]
+        return [plain(item) for item in value]
     if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
+        return plain(value.tolist())
     if isinstance(value, (np.floating, float)):
         value = float(value)
         return value if np.isfinite(value) else None if np.isnan(value) else str(value)
@@ -50,11 +62,29 @@ def write_json(path, payload: dict) -> Path:
     infinities -> "inf" strings, so the file is strict JSON."""
     path = Path(path)
     temporary = path.with_suffix(path.suffix + ".tmp")
-    temporary.write_text(json.dumps(_plain(payload), indent=2, allow_nan=False) + "\n")
+    temporary.write_text(json.dumps(plain(payload), indent=2, allow_nan=False) + "\n")
     os.replace(temporary, path)
     return path
 
 
 def headline(payload: dict) -> None:
     """Print the study's headline figures as the last line, a JSON object."""
-    print(json.dumps(_plain(payload), allow_nan=False))
+    print(json.dumps(plain(payload), allow_nan=False))
+
+
+@contextmanager
+def executor(scheduler: str | None = None, workers: int = 2):
+    """A ``concurrent.futures`` executor for a study's independent runs: a process pool of
+    ``workers`` processes, or with ``scheduler`` (an address such as ``tcp://host:8786``) the
+    executor of a ``dask.distributed`` client connected to that cluster (the workers need this
+    package installed; see the README's section on sweeps)."""
+    if scheduler:
+        from distributed import Client
+        client = Client(scheduler)
+        try:
+            yield client.get_executor()
+        finally:
+            client.close()
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            yield pool

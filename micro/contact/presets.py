@@ -36,8 +36,13 @@ def table1_preset(name: str, *, f0: float = DEFAULT_F0, mu: float = 0.5,
     """The contact model of Table 1, simulation ``name`` (one of :data:`TABLE1`)."""
     if name not in TABLE1:
         raise ValueError(f"preset = {name!r} is not allowed: preset must be one of {sorted(TABLE1)}")
-    stiffness = TABLE1[name]
-    normal = LudingParameters(**stiffness, f0=f0, restitution=restitution)
-    friction = FrictionParameters(mu_s=mu, k_t=2.0 / 7.0 * stiffness["k1"],
-                                  restitution=restitution)
+    normal = LudingParameters(**TABLE1[name], f0=f0, restitution=restitution)
+    return with_friction(normal, mu=mu)
+
+
+def with_friction(normal: LudingParameters, *, mu: float = 0.5) -> ContactModel:
+    """``normal`` composed with Coulomb friction mu (k_t = 2/7 k1, the normal law's
+    restitution): the presets' friction choice for any normal law, e.g. a fitted one."""
+    friction = FrictionParameters(mu_s=mu, k_t=2.0 / 7.0 * normal.k1,
+                                  restitution=normal.restitution)
     return ContactModel(normal=normal, friction=friction)

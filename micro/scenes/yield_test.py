@@ -117,6 +117,32 @@ def shear_point(scene_json: str, arrays: dict, sigma: float, failure_strain: flo
                       kind=failure.kind, strain=failure.strain, target_sigma=float(sigma))
 
 
+@dataclass(frozen=True)
+class Presheared:
+    """The preshear end state as plain, picklable data: the checkpoint (scene JSON, state
+    arrays) every shear point starts from, the shear record (arrays [SI]), the steady-state
+    detection, sigma_pre (mean measured sigma_yy over the steady window) [Pa] and the wall
+    time [s]."""
+
+    scene_json: str
+    arrays: dict = field(repr=False)
+    record: dict = field(repr=False)
+    steady: SteadyState
+    sigma_pre: float
+    seconds: float
+
+
+def presheared(cell: ShearCell, **preshear_options) -> Presheared:
+    """:func:`preshear` ``cell`` and keep its end state as plain data."""
+    start = time.perf_counter()
+    engine, record, steady = preshear(cell, **preshear_options)
+    window = record["strain"] >= steady.strain - preshear_options.get("window", 0.2)
+    return Presheared(scene_json=engine.scene.to_json(), arrays=engine.state.arrays(),
+                      record=record, steady=steady,
+                      sigma_pre=float(record["sigma"][window].mean()),
+                      seconds=time.perf_counter() - start)
+
+
 def yield_test(cell: ShearCell, shear_sigmas, *, executor: Executor | None = None,
                failure_strain: float = 0.3, samples: int = 150, smoothing: float = 0.03,
                drop: float = 0.03, **preshear_options) -> YieldTest:
@@ -128,24 +154,19 @@ def yield_test(cell: ShearCell, shear_sigmas, *, executor: Executor | None = Non
             raise ParameterError("shear_sigmas", value,
                                  f"< sigma_pre = {cell.sigma:g} Pa (shear points lie below the "
                                  f"preshear stress)")
-    start = time.perf_counter()
-    engine, record, steady = preshear(cell, **preshear_options)
-    preshear_seconds = time.perf_counter() - start
-    window = record["strain"] >= steady.strain - preshear_options.get("window", 0.2)
-    sigma_pre = float(record["sigma"][window].mean())
-    scene_json, arrays = engine.scene.to_json(), engine.state.arrays()
+    pre = presheared(cell, **preshear_options)
     own = executor is None
     executor = executor or ProcessPoolExecutor(max_workers=min(len(sigmas), 2) or 1)
     start = time.perf_counter()
     try:
-        futures = [executor.submit(shear_point, scene_json, arrays, s, failure_strain, samples,
-                                   smoothing, drop) for s in sigmas]
+        futures = [executor.submit(shear_point, pre.scene_json, pre.arrays, s, failure_strain,
+                                   samples, smoothing, drop) for s in sigmas]
         points = tuple(future.result() for future in futures)
     finally:
         if own:
             executor.shutdown()
-    return YieldTest(preshear=(sigma_pre, steady.tau), steady_strain=steady.strain,
-                     points=points, preshear_seconds=preshear_seconds,
+    return YieldTest(preshear=(pre.sigma_pre, pre.steady.tau), steady_strain=pre.steady.strain,
+                     points=points, preshear_seconds=pre.seconds,
                      points_seconds=time.perf_counter() - start,
-                     scaling=cell.scaling.to_dict(), preshear_record=record,
-                     preshear_checkpoint=(scene_json, arrays))
+                     scaling=cell.scaling.to_dict(), preshear_record=pre.record,
+                     preshear_checkpoint=(pre.scene_json, pre.arrays))

@@ -1,0 +1,5 @@
+import sys
+
+from studies.pipeline.cli import console
+
+sys.exit(console())

@@ -1,0 +1,343 @@
+"""From AFM pull-off data to a verified yield locus, in one command.
+
+``python -m studies.pipeline [--quick] [--afm FILE] [--out DIR] [--workers N]
+[--scheduler ADDRESS] [--fresh]`` (also the console script ``cohesive-pipeline``).
+
+1. **AFM fit** of the pull-off data (the shipped synthetic TiO2 sample by default, or a CSV with
+   units, :mod:`micro.afm.io`) to f0 and kc of Luding's law (k1, k2 given) with 95 % intervals
+   and the covariance (:func:`micro.afm.fit.fit_pull_off`).
+2. **Parameter sets** that carry the fit's uncertainty (:mod:`studies.pipeline.uncertainty`):
+   the central (f0, kc), the two sets at the ends of the 95 % interval of the pull-off force at
+   the typical contact force and, in the default mode, two conjugate sets of unchanged pull-off.
+3. **DEM**: per set a periodic simple-shear cell (the wall-free reference of the Jenike cell;
+   200 discs, kappa_s = 1e3, I = 1e-3) is presheared at sigma_pre = 3 kPa to steady state, then
+   sheared to failure at 0.2-0.8 sigma_pre (:mod:`micro.scenes.yield_test`). All preshears, then
+   all shear points, run in parallel through a process pool or a dask.distributed cluster. The
+   same packing seed for every set (common random numbers) keeps the differences between sets
+   free of packing-to-packing scatter. Every finished run is stored in ``runs/``
+   (:mod:`studies.run_store`): an interrupted pipeline rerun with the same options reuses them.
+4. **Homogenization**: yield locus per set (:func:`homogenize.yield_locus.evaluate`: phi_lin,
+   cohesion, sigma_c, sigma_1, ffc with the DEM-scatter intervals), the band of the loci, the
+   coarse-grained fields of the central presheared cell (Gaussian w = d/2 on a d/4 grid, at
+   least 3 w inside the periodic box, whose images the kernel does not wrap).
+5. **Continuum check** of the central locus with the FEM split box
+   (:func:`macro.consistency.check_consistency`): the DEM tau of each point with its 95 %
+   prediction interval about the fitted locus (t quantile, n - 2 degrees of freedom) against
+   the FEM limit stress plus the stated FEM discretisation allowance.
+6. **Report** in ``--out`` (default ``results/pipeline``): ``report.md`` and the self-contained
+   ``report.html``, ``results.json``, ``pipeline.h5`` (AFM data, fit, shear records, points,
+   loci), the VTK fields (``fields.vti``, ``cell_*.vtu``, ``fem_point*.vtu``) and the PNG
+   figures. The last printed line is a JSON object with the headline numbers.
+
+``--quick`` (under 2 minutes on 2 cores): 100 discs at I = 1e-2, three shear points, the three
+central/low/high sets, a coarse FEM mesh: a faster but noisier locus (see the report's note).
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+from scipy import stats
+
+from homogenize.coarse_grain import Gaussian, Grid, coarse_grain
+from homogenize.field_io import write_hdf5, write_vtk
+from homogenize.snapshot import Snapshot
+from homogenize.yield_locus import evaluate
+from macro.consistency import YieldLocusData, check_consistency, write_report
+from macro.io import write_vtk as write_fem_vtk
+from macro.shear_cell import SplitBox
+from micro.afm.data import PullOffData
+from micro.afm.fit import fit_pull_off
+from micro.afm.io import read_pull_off_csv
+from micro.afm.sample import load_sample, sample_path
+from micro.dem.arrays import contact_arrays
+from micro.dem.engine import Engine
+from micro.dem.scene import Scene
+from micro.dem.state import State
+from micro.dem.vtk import export
+from micro.validation import ParameterError
+from studies.afm_fit import bond_number, plot as afm_figure
+from studies.common import (add_executor_options, executor, headline, output_folder, parser,
+                            write_json)
+from studies.pipeline import report
+from studies.pipeline.runs import point_run, preshear_run, warm_up
+from studies.pipeline.uncertainty import parameter_sets, typical_contact_force
+from studies.run_store import RunStore, package_version, run_all
+
+SIGMA_PRE = 3e3      # Pa
+DIAMETER = 3e-6      # m, mean disc diameter of the cells (and their thickness L_z)
+
+
+@dataclass(frozen=True)
+class Mode:
+    """Sizes of one pipeline mode."""
+
+    name: str
+    particles: int
+    inertial: float
+    fractions: tuple
+    failure_strain: float
+    conjugate: bool
+    bootstrap: int
+    fem_ny: int
+    fem_steps: int
+    note: str
+
+
+MODES = {
+    "default": Mode("default", 200, 1e-3, (0.2, 0.4, 0.6, 0.8), 0.3, True, 2000, 8, 30,
+                    "200 discs per cell at I = 1e-3, four shear points, five parameter sets."),
+    "quick": Mode("quick", 100, 1e-2, (0.25, 0.5, 0.75), 0.2, False, 500, 4, 15,
+                  "Quick mode gives up accuracy for time: 100 discs per cell at I = 1e-2 (ten "
+                  "times the default rate, at the edge of the quasi-static regime), three shear "
+                  "points, no conjugate sets, a coarse FEM mesh (ny = 4, 5 % FEM allowance). Its "
+                  "locus scatters more than the default one; use the default for numbers."),
+}
+
+
+def _arguments(argv):
+    arguments = parser(__doc__.splitlines()[0], "results/pipeline")
+    arguments.add_argument("--afm", help="pull-off CSV (default: the shipped synthetic sample)")
+    arguments.add_argument("--k1", type=float, default=1e8, help="loading stiffness [N/m]")
+    arguments.add_argument("--k2", type=float, default=2e8, help="un/reloading stiffness [N/m]")
+    arguments.add_argument("--mu", type=float, default=0.5, help="Coulomb friction coefficient")
+    arguments.add_argument("--seed", type=int, default=1, help="packing seed (all sets)")
+    arguments.add_argument("--particles", type=int, default=None, help="discs per cell")
+    arguments.add_argument("--fresh", action="store_true",
+                           help="delete the stored runs in OUT/runs first (no reuse)")
+    add_executor_options(arguments)
+    return arguments.parse_args(argv)
+
+
+def _fit(options):
+    data = load_sample() if options.afm is None else read_pull_off_csv(options.afm)
+    source = str(sample_path()) if options.afm is None else options.afm
+    fit = fit_pull_off(data, None, options.k1, options.k2,
+                       bootstrap_replicates=MODES["quick" if options.quick else "default"].bootstrap)
+    return data, source, fit
+
+
+def _prediction_intervals(points, residual_std):
+    """95 % prediction interval of each tau about the fitted line (None below 3 points)."""
+    points = np.asarray(points, dtype=float)
+    n = len(points)
+    if n < 3 or residual_std is None:
+        return None
+    sigma = points[:, 0]
+    spread = np.sum((sigma - sigma.mean())**2)
+    t = stats.t.ppf(0.975, n - 2)
+    half = t * residual_std * np.sqrt(1 + 1 / n + (sigma - sigma.mean())**2 / spread)
+    return [(float(tau - h), float(tau + h)) for tau, h in zip(points[:, 1], half)]
+
+
+def _locus(chain):
+    pre, points = chain["preshear"], chain["points"]
+    shear_points = [(p["sigma"], p["tau"]) for p in points]
+    tau_pre = pre["steady"]["tau"]
+    try:
+        return evaluate((pre["sigma_pre"], tau_pre), shear_points,
+                        above_tolerance=0.1 * tau_pre).to_dict(), None
+    except (ParameterError, ValueError) as error:
+        return None, str(error)
+
+
+def _band(chains, sigma_pre):
+    loci = [c["locus"] for c in chains if c["locus"] is not None]
+    if not loci:
+        raise ParameterError("chains", [c["error"] for c in chains], "at least one yield locus")
+    sigma = np.linspace(0.0, 1.7 * sigma_pre, 60)
+    taus = np.array([lc["cohesion"] + sigma * math.tan(math.radians(lc["phi_lin"]))
+                     for lc in loci])
+    central = chains[0]["locus"]
+    half = (0.5 * (central["cohesion_interval"][1] - central["cohesion_interval"][0])
+            if central and central["cohesion_interval"] else float("nan"))
+    cohesion = [lc["cohesion"] for lc in loci]
+    return {"sigma": sigma, "low": taus.min(axis=0), "high": taus.max(axis=0),
+            "cohesion_range": (min(cohesion), max(cohesion)),
+            "sigma_c_range": (min(lc["sigma_c"] for lc in loci),
+                              max(lc["sigma_c"] for lc in loci)),
+            "ffc_range": (min(lc["ffc"] for lc in loci), max(lc["ffc"] for lc in loci)),
+            "dem_cohesion_halfwidth": half,
+            "band_over_scatter": (max(cohesion) - min(cohesion)) / (2 * half) if half > 0
+            else float("nan")}
+
+
+def _fields(chain, out):
+    """Coarse-grained fields and particle/contact VTK of a presheared cell."""
+    scene = Scene.from_json(chain["preshear"]["scene_json"])
+    engine = Engine(scene, state=State.from_arrays(scene, chain["preshear"]["arrays"]))
+    engine.advance(1, observe=True)
+    snapshot = Snapshot(**contact_arrays(engine))
+    d = scene.particles.mean_diameter
+    width = 0.5 * d
+    box = engine.state.box
+    margin = 3.0 * width
+    grid = Grid.from_bounds((box[0] + margin, box[1] + margin),
+                            (box[0] + box[2] - margin, box[1] + box[3] - margin), 0.25 * d)
+    fields = coarse_grain(snapshot, grid, Gaussian(width))
+    write_vtk(fields, out / "fields.vti")
+    write_hdf5(fields, out / "fields.h5")
+    report.field_maps_figure(fields, out / "fields.png")
+    export(engine, out, stem="cell")
+    return fields
+
+
+def _fem(chain, mode, out):
+    locus = chain["locus"]
+    data = YieldLocusData(locus["cohesion"], locus["phi_lin"], list(locus["shear_points"]),
+                          tau_interval=_prediction_intervals(locus["shear_points"],
+                                                             locus["residual_std"]))
+    allowance = 0.03 if mode.fem_ny >= 8 else 0.05
+    check = check_consistency(data, box=SplitBox(3.0, 1.0, mode.fem_ny), n_steps=mode.fem_steps,
+                              fem_tolerance=allowance, keep_solvers=True)
+    write_report(check, out, stem="fem_check")
+    for k, run in enumerate(check.runs):
+        write_fem_vtk(out / f"fem_point{k}.vtu", run.solver)
+    p = check.parameters
+    return {"c": p.c, "phi": p.phi, "psi": p.psi, "interpretation": p.interpretation,
+            "tolerance": f"{check.tolerance_source}, plus a FEM allowance of {allowance:.0%} "
+                         f"(ny = {mode.fem_ny})",
+            "passed": check.passed,
+            "points": [{"sigma": q.sigma, "tau_dem": q.tau_dem, "tau_low": q.tau_low,
+                        "tau_high": q.tau_high, "tau_locus": q.tau_locus, "tau_fem": q.tau_fem,
+                        "passed": q.passed} for q in check.points]}
+
+
+def _write_hdf5(path, data, fit, chains):
+    with h5py.File(path, "w") as handle:
+        for name in ("preload", "pull_off", "preload_sigma", "pull_off_sigma"):
+            if getattr(data, name) is not None:
+                handle.create_dataset(f"afm/data/{name}", data=getattr(data, name)).attrs["unit"] = "N"
+        for key in ("f0", "kc", "kappa", "k1", "k2"):
+            handle["afm"].attrs[key] = getattr(fit, key)
+        handle["afm/covariance"] = fit.covariance
+        for chain in chains:
+            group = handle.create_group(f"chains/{chain['set']['role']}")
+            for key, values in chain["preshear"]["record"].items():
+                group[f"preshear/{key}"] = values
+            group["shear_points"] = np.array([(p["sigma"], p["tau"]) for p in chain["points"]])
+            group["shear_points"].attrs["columns"] = "sigma [Pa], tau [Pa]"
+            for key in ("f0", "kc", "pull_off"):
+                group.attrs[key] = chain["set"][key]
+            if chain["locus"] is not None:
+                for key in ("phi_lin", "cohesion", "sigma_c", "sigma_1", "ffc"):
+                    group.attrs[key] = chain["locus"][key]
+
+
+def main(argv=None):
+    options = _arguments(argv)
+    mode = MODES["quick" if options.quick else "default"]
+    particles = options.particles or mode.particles
+    out = output_folder(options.out)
+    if options.fresh and (out / "runs").exists():
+        shutil.rmtree(out / "runs")
+    store = RunStore(out / "runs")
+    start = time.perf_counter()
+
+    data, source, fit = _fit(options)
+    afm_figure(fit, out / "afm_fit.png", f"AFM pull-off fit: {Path(source).name}")
+    force = typical_contact_force(SIGMA_PRE, DIAMETER, DIAMETER)
+    sets = parameter_sets(fit, force, conjugate=mode.conjugate)
+    report.contact_law_figure(fit, sets[:3], force, out / "contact_law.png")
+    print(f"AFM fit: f0 = {fit.f0:.4g} N, kc = {fit.kc:.4g} N/m; {len(sets)} parameter sets")
+
+    base = {"k1": fit.k1, "k2": fit.k2, "phi_f": fit.phi_f, "mu": options.mu,
+            "restitution": 0.5, "particles": particles, "seed": options.seed,
+            "inertial": mode.inertial, "kappa_s": 1e3, "sigma_pre": SIGMA_PRE,
+            "max_strain": 2.0, "version": package_version()}
+    pre_specs = [dict(base, f0=s.f0, kc=s.kc) for s in sets]
+    with executor(options.scheduler, options.workers) as pool:
+        if any(store.load("preshear", spec) is None for spec in pre_specs):
+            warm_up(pre_specs[0])
+        pres = run_all(preshear_run, "preshear", pre_specs, store, pool)
+        point_specs, point_args = [], []
+        for spec, pre in zip(pre_specs, pres):
+            for fraction in mode.fractions:
+                point = {"preshear": store.key("preshear", spec), "sigma": fraction * SIGMA_PRE,
+                         "failure_strain": mode.failure_strain, "samples": 150,
+                         "smoothing": 0.03, "drop": 0.03}
+                point_specs.append(point)
+                point_args.append((point, {"scene_json": pre["scene_json"],
+                                           "arrays": pre["arrays"]}))
+        points = run_all(point_run, "point", point_specs, store, pool, arguments=point_args)
+    dem_seconds = time.perf_counter() - start
+
+    per = len(mode.fractions)
+    chains = []
+    for k, (s, pre) in enumerate(zip(sets, pres)):
+        chain = {"set": s.to_dict(), "preshear": pre, "points": points[k * per:(k + 1) * per]}
+        chain["locus"], chain["error"] = _locus(chain)
+        chains.append(chain)
+    band = _band(chains, SIGMA_PRE)
+    _fields(chains[0], out)
+    fem = _fem(chains[0], mode, out) if chains[0]["locus"] is not None else \
+        {"passed": False, "points": [], "c": math.nan, "phi": math.nan, "psi": math.nan,
+         "interpretation": "no central locus", "tolerance": chains[0]["error"]}
+
+    report.shear_curves_figure(chains, out / "shear_curves.png")
+    report.yield_locus_figure(chains, band, SIGMA_PRE, out / "yield_locus.png")
+    _write_hdf5(out / "pipeline.h5", data, fit, chains)
+    files = {"report.md": "this report", "report.html": "the same, self-contained",
+             "results.json": "every number of the report",
+             "pipeline.h5": "AFM data and fit, shear records, points and loci per set",
+             "fields.vti": "coarse-grained fields (VTK image data)",
+             "fields.h5": "the same fields (HDF5)", "cell_particles.vtu": "presheared packing",
+             "cell_contacts.vtu": "its contact network", "fem_check.json": "FEM check",
+             "runs/": "the stored DEM runs (reused on a rerun)"}
+    files.update({f"fem_point{k}.vtu": "FEM fields at shear point k" for k in range(len(fem["points"]))})
+    results = {
+        "mode": mode.name, "mode_note": mode.note,
+        "afm": {"source": source, "source_name": Path(source).name, "fit": fit.to_dict(),
+                "bond": bond_number(fit, SIGMA_PRE, DIAMETER, DIAMETER)},
+        "uncertainty": {"typical_contact_force": force, "method": (
+            "Sets: the central fit and the two points of the fit's 95 % confidence ellipse "
+            "whose pull-off force at the typical contact force F_N = pi sigma_pre d L_z / "
+            "(phi Z) (phi = 0.82, Z = 4) is lowest and highest (delta method, z = 1.96)"
+            + ("; plus two conjugate sets of unchanged pull-off." if mode.conjugate else ".")),
+            "sets": [s.to_dict() for s in sets]},
+        "chains": [{"set": c["set"], "locus": c["locus"], "error": c["error"],
+                    "points": c["points"],
+                    "preshear": {k: c["preshear"][k] for k in
+                                 ("sigma_pre", "steady", "seconds", "dimensionless_groups")}}
+                   for c in chains],
+        "band": {k: v for k, v in band.items() if k not in ("sigma", "low", "high")},
+        "fem": fem, "scaling": chains[0]["preshear"]["scaling"], "particles": particles,
+        "runs": {"computed": store.computed, "reused": store.reused},
+        "dem_seconds": dem_seconds, "wall_seconds": time.perf_counter() - start,
+        "files": files}
+    figures = {"AFM fit": "afm_fit.png", "Fitted contact law": "contact_law.png",
+               "Preshear curves": "shear_curves.png",
+               "Yield locus with Mohr circles and the adhesion band": "yield_locus.png",
+               "FEM continuum check": "fem_check.png", "Field maps": "fields.png"}
+    text = report.markdown(results, figures)
+    (out / "report.md").write_text(text)
+    (out / "report.html").write_text(report.html_page(text, out))
+    write_json(out / "results.json", results)
+    central = chains[0]["locus"] or {}
+    print(f"central locus: phi_lin = {central.get('phi_lin', math.nan):.1f} deg, cohesion = "
+          f"{central.get('cohesion', math.nan):.0f} Pa; band {band['cohesion_range'][0]:.0f}-"
+          f"{band['cohesion_range'][1]:.0f} Pa; FEM check {'PASS' if fem['passed'] else 'FAIL'}")
+    print(f"wall time {results['wall_seconds']:.1f} s; wrote {out}/report.html, report.md, "
+          f"results.json")
+    headline({"phi_lin": central.get("phi_lin"), "cohesion": central.get("cohesion"),
+              "sigma_c": central.get("sigma_c"), "ffc": central.get("ffc"),
+              "cohesion_band": band["cohesion_range"], "fem_passed": fem["passed"],
+              "wall_seconds": results["wall_seconds"]})
+    return results
+
+
+def console() -> int:
+    """Entry point of the ``cohesive-pipeline`` console script (exit status 0 on success)."""
+    main()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(console())

@@ -1,0 +1,241 @@
+"""Figures and the report (Markdown, and HTML with the figures embedded) of the pipeline."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import re
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from homogenize.fabric import anisotropy
+from micro.contact import LudingParameters, normal_force_path, overlap_at_preload
+from micro.contact.closed_form import force_free_overlap, minimum_overlap
+
+EXPERIMENT = {"phi": 26.0, "cohesion": 3090.0}    # TiO2 yield locus of the original study
+
+
+def contact_law_figure(fit, sets, force, path) -> None:
+    """Normal force against overlap of the fitted laws (central, low, high): loading to the
+    typical contact force F_N, unloading to the pull-off and back to separation."""
+    figure, axis = plt.subplots(figsize=(6, 4.2), constrained_layout=True)
+    for k, s in enumerate(sets):
+        law = LudingParameters(k1=fit.k1, k2=fit.k2, kc=s.kc, f0=s.f0, phi_f=fit.phi_f)
+        top = float(overlap_at_preload(law, force, fit.a12))
+        low = float(minimum_overlap(law, top, fit.a12))
+        free = float(force_free_overlap(law, top, fit.a12)) if law.kc > 0 else low
+        end = min(low, free) - 0.05 * top
+        overlaps = np.concatenate([np.linspace(0, top, 80), np.linspace(top, end, 120)])
+        f = normal_force_path(law, overlaps, fit.a12)
+        axis.plot(overlaps * 1e9, f * 1e9, color=f"C{k}", lw=1.4 if s.role == "central" else 0.9,
+                  label=f"{s.role}: f0 = {s.f0 * 1e9:.2f} nN, kc = {s.kc:.3g} N/m")
+    axis.axhline(0, color="k", lw=0.5)
+    axis.set_xlabel("overlap delta [nm]")
+    axis.set_ylabel("normal force f_n [nN] (repulsion > 0)")
+    axis.set_title(f"Fitted Luding law, loaded to F_N = {force * 1e9:.1f} nN", fontsize=10)
+    axis.legend(fontsize=7)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def shear_curves_figure(chains, path) -> None:
+    """Preshear tau against shear strain of every chain, with the detected steady state."""
+    figure, axis = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+    for k, chain in enumerate(chains):
+        record = chain["preshear"]["record"]
+        axis.plot(record["strain"], np.asarray(record["tau"]) / 1e3, color=f"C{k}", lw=0.9,
+                  label=chain["set"]["role"])
+        steady = chain["preshear"]["steady"]
+        axis.plot(steady["strain"], steady["tau"] / 1e3, "o", color=f"C{k}")
+    axis.set_xlabel("shear strain gamma")
+    axis.set_ylabel("shear stress tau [kPa]")
+    axis.set_title("Preshear to steady state (dots: detected)", fontsize=10)
+    axis.legend(fontsize=8)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def _circle(axis, centre, radius, **style):
+    angle = np.linspace(0, np.pi, 100)
+    axis.plot((centre + radius * np.cos(angle)) / 1e3, radius * np.sin(angle) / 1e3, **style)
+
+
+def yield_locus_figure(chains, band, sigma_pre, path) -> None:
+    """Yield loci of all chains with the band, the DEM points and the central Mohr circles."""
+    figure, axis = plt.subplots(figsize=(7.2, 5), constrained_layout=True)
+    sigma = np.asarray(band["sigma"])
+    axis.fill_between(sigma / 1e3, np.asarray(band["low"]) / 1e3, np.asarray(band["high"]) / 1e3,
+                      color="C0", alpha=0.2, label="band from the AFM uncertainty")
+    for k, chain in enumerate(chains):
+        locus = chain.get("locus")
+        if locus is None:
+            continue
+        tau = locus["cohesion"] + sigma * math.tan(math.radians(locus["phi_lin"]))
+        axis.plot(sigma / 1e3, tau / 1e3, color=f"C{k}", lw=1.5 if k == 0 else 0.8,
+                  label=f"{chain['set']['role']}: phi_lin = {locus['phi_lin']:.1f} deg, "
+                        f"c = {locus['cohesion']:.0f} Pa")
+        points = np.array(locus["shear_points"])
+        axis.plot(points[:, 0] / 1e3, points[:, 1] / 1e3, "o", color=f"C{k}", ms=4)
+        axis.plot(locus["preshear"][0] / 1e3, locus["preshear"][1] / 1e3, "s", color=f"C{k}")
+        if k == 0:
+            _circle(axis, locus["mohr_centre"], locus["mohr_radius"], color="k", lw=0.8,
+                    label=f"steady-state circle, sigma_1 = {locus['sigma_1']:.0f} Pa")
+            _circle(axis, 0.5 * locus["sigma_c"], 0.5 * locus["sigma_c"], color="k", ls="--",
+                    lw=0.8, label=f"unconfined circle, sigma_c = {locus['sigma_c']:.0f} Pa")
+    tau_exp = EXPERIMENT["cohesion"] + sigma * math.tan(math.radians(EXPERIMENT["phi"]))
+    axis.plot(sigma / 1e3, tau_exp / 1e3, "k:", label="TiO2 experiment (phi_i = 26 deg, "
+                                                     "tau_c = 3.09 kPa)")
+    axis.set_xlim(0, 1.7 * sigma_pre / 1e3)
+    axis.set_ylim(0, None)
+    axis.set_xlabel("normal stress sigma [kPa]")
+    axis.set_ylabel("shear stress tau [kPa]")
+    axis.set_title("Yield locus at sigma_pre = {:.1f} kPa".format(sigma_pre / 1e3), fontsize=10)
+    axis.legend(fontsize=7, loc="upper left")
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def field_maps_figure(fields, path) -> None:
+    """Solid fraction, sigma_yy, shear stress and fabric anisotropy of the presheared cell."""
+    grid = fields.grid
+    extent = [grid.origin[0], grid.origin[0] + grid.spacing[0] * (grid.shape[0] - 1),
+              grid.origin[1], grid.origin[1] + grid.spacing[1] * (grid.shape[1] - 1)]
+    stress = np.asarray(fields.stress)
+    fabric = np.asarray(fields.fabric)
+    aniso = np.full(grid.shape, np.nan)
+    for index in np.ndindex(*grid.shape):
+        if np.all(np.isfinite(fabric[index])) and np.trace(fabric[index]) > 0:
+            aniso[index] = anisotropy(fabric[index]).magnitude
+    maps = {"solid fraction": np.asarray(fields.solid_fraction),
+            "sigma_yy [Pa]": stress[..., 1, 1], "shear stress -sigma_xy [Pa]": -stress[..., 0, 1],
+            "fabric anisotropy": aniso}
+    figure, axes = plt.subplots(1, 4, figsize=(14, 3.6), constrained_layout=True)
+    for axis, (title, values) in zip(axes, maps.items()):
+        image = axis.imshow(np.asarray(values).T, origin="lower",
+                            extent=[e * 1e6 for e in extent], aspect="equal")
+        axis.set_title(title, fontsize=9)
+        axis.set_xlabel("x [um]")
+        axis.set_ylabel("y [um]")
+        figure.colorbar(image, ax=axis, shrink=0.8)
+    figure.suptitle("Coarse-grained fields of the presheared periodic cell (central law)",
+                    fontsize=10)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def _value(x, digits=3):
+    if x is None:
+        return "n/a"
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(_value(v, digits) for v in x) + "]"
+    if isinstance(x, str):
+        return x
+    return f"{x:.{digits}g}"
+
+
+def markdown(results: dict, figures: dict) -> str:
+    """The report as Markdown; ``figures`` maps a caption to a file name in the folder."""
+    fit = results["afm"]["fit"]
+    lines = [f"# Pipeline report: {results['afm']['source_name']}", "",
+             f"Mode: **{results['mode']}**. {results['mode_note']}", "",
+             f"Wall time {results['wall_seconds']:.0f} s (DEM runs computed: "
+             f"{results['runs']['computed']}, reused from `runs/`: {results['runs']['reused']}).",
+             "", "## 1. AFM fit", "",
+             f"f0 = {fit['f0'] * 1e9:.3g} nN {_value([v * 1e9 for v in fit['f0_interval']])}, "
+             f"kc = {fit['kc']:.3g} N/m {_value(fit['kc_interval'])}, kappa = {fit['kappa']:.3g} "
+             f"(95 % intervals; k1 = {fit['k1']:.3g}, k2 = {fit['k2']:.3g} N/m assumed; "
+             f"uncertainty {fit['uncertainty']}).", "",
+             "## 2. Parameter sets carried through", "",
+             results["uncertainty"]["method"], "",
+             "| set | f0 [nN] | kc [N/m] | pull-off at F_N [nN] | phi_lin [deg] | cohesion [Pa] "
+             "| sigma_c [Pa] | sigma_1 [Pa] | ffc |", "|---|---|---|---|---|---|---|---|---|"]
+    for chain in results["chains"]:
+        s, locus = chain["set"], chain.get("locus")
+        row = f"| {s['role']} | {s['f0'] * 1e9:.3g} | {s['kc']:.3g} | {s['pull_off'] * 1e9:.3g} |"
+        if locus is None:
+            row += f" failed: {chain['error']} | | | | |"
+        else:
+            row += (f" {locus['phi_lin']:.1f} | {locus['cohesion']:.0f} "
+                    f"{_value(locus['cohesion_interval'])} | {locus['sigma_c']:.0f} | "
+                    f"{locus['sigma_1']:.0f} | {_value(locus['ffc'])} |")
+        lines.append(row)
+    band = results["band"]
+    lines += ["", f"Band from the adhesion uncertainty: cohesion {band['cohesion_range'][0]:.0f} - "
+              f"{band['cohesion_range'][1]:.0f} Pa, sigma_c {band['sigma_c_range'][0]:.0f} - "
+              f"{band['sigma_c_range'][1]:.0f} Pa, ffc {_value(band['ffc_range'])}. The DEM scatter "
+              f"of the central locus (its 95 % cohesion interval above) is "
+              f"{band['dem_cohesion_halfwidth']:.0f} Pa half-width; the band is "
+              f"{band['band_over_scatter']:.2f} times that.", "",
+              "## 3. DEM runs", "", "| set | sigma_pre [Pa] | tau_pre [Pa] | steady at strain | I "
+              "| kappa_s | Bond number | wall time [s] |", "|---|---|---|---|---|---|---|---|"]
+    for chain in results["chains"]:
+        p, g = chain["preshear"], chain["preshear"]["dimensionless_groups"]
+        lines.append(f"| {chain['set']['role']} | {p['sigma_pre']:.0f} | {p['steady']['tau']:.0f} "
+                     f"| {p['steady']['strain']:.2f} | {g['inertial_number']:.2g} | "
+                     f"{g['stiffness_number']:.3g} | {g['bond_number']:.3g} | {p['seconds']:.1f} |")
+    fem = results["fem"]
+    lines += ["", f"Scaling (DEM section 5 of DESIGN): stiffness scaled by "
+              f"{results['scaling']['stiffness_factor']:.3g} to kappa_s = "
+              f"{results['scaling']['kappa_s']:.3g} (physical {results['scaling']['kappa_s_physical']:.3g}); "
+              f"lab-equivalent drive {results['scaling']['lab_velocity_mm_per_min']:.3g} mm/min.", "",
+              "## 4. Continuum check (FEM split box)", "",
+              f"Mohr-Coulomb c = {fem['c']:.0f} Pa, phi = {fem['phi']:.1f} deg, psi = {fem['psi']:.1f} "
+              f"deg from the central locus ({fem['interpretation']}); tolerance: {fem['tolerance']}.", "",
+              "| sigma [Pa] | tau DEM [Pa] | tau locus [Pa] | tau FEM [Pa] | FEM - locus | pass |",
+              "|---|---|---|---|---|---|"]
+    for p in fem["points"]:
+        lines.append(f"| {p['sigma']:.0f} | {p['tau_dem']:.0f} [{p['tau_low']:.0f}, {p['tau_high']:.0f}] | "
+                     f"{p['tau_locus']:.0f} | {p['tau_fem']:.0f} | "
+                     f"{100 * (p['tau_fem'] - p['tau_locus']) / p['tau_locus']:+.1f} % | "
+                     f"{'yes' if p['passed'] else 'no'} |")
+    lines += ["", f"Consistency: **{'PASS' if fem['passed'] else 'FAIL'}**.", "", "## Figures", ""]
+    for caption, name in figures.items():
+        lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
+    lines += ["## Files", ""] + [f"* `{name}`: {what}" for name, what in results["files"].items()]
+    return "\n".join(lines) + "\n"
+
+
+def html_page(text: str, folder: Path) -> str:
+    """A self-contained HTML page of the Markdown ``text`` (headings, tables, lists,
+    paragraphs, images embedded as base64 PNG)."""
+    out, table = [], []
+
+    def inline(line):
+        line = html.escape(line)
+        line = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", line)
+        return re.sub(r"`(.+?)`", r"<code>\1</code>", line)
+
+    def flush():
+        if table:
+            rows = [r for r in table if not set(r.replace("|", "").strip()) <= set("-")]
+            cells = [[c.strip() for c in r.strip().strip("|").split("|")] for r in rows]
+            out.append("<table>" + "".join(
+                "<tr>" + "".join(f"<{'th' if k == 0 else 'td'}>{inline(c)}</{'th' if k == 0 else 'td'}>"
+                                 for c in row) + "</tr>" for k, row in enumerate(cells)) + "</table>")
+            table.clear()
+
+    for line in text.splitlines():
+        if line.startswith("|"):
+            table.append(line)
+            continue
+        flush()
+        image = re.match(r"!\[(.*)\]\((.*)\)", line)
+        if image:
+            data = base64.b64encode((folder / image.group(2)).read_bytes()).decode()
+            out.append(f'<img alt="{html.escape(image.group(1))}" '
+                       f'src="data:image/png;base64,{data}" style="max-width:100%">')
+        elif line.startswith("#"):
+            level = len(line) - len(line.lstrip("#"))
+            out.append(f"<h{level}>{inline(line[level:].strip())}</h{level}>")
+        elif line.startswith("* "):
+            out.append(f"<li>{inline(line[2:])}</li>")
+        elif line.strip():
+            out.append(f"<p>{inline(line)}</p>")
+    flush()
+    style = ("body{font-family:sans-serif;max-width:60em;margin:auto}table{border-collapse:collapse}"
+             "td,th{border:1px solid #999;padding:2px 6px;font-size:90%}")
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Pipeline report</title>"
+            f"<style>{style}</style></head><body>\n" + "\n".join(out) + "\n</body></html>\n")
