@@ -1,6 +1,6 @@
 """Study: macroscopic cohesion against the maximal microscopic attraction |f_min|.
 
-``python -m studies.cohesion_vs_adhesion [--quick] [--out DIR]``
+``python -m studies.cohesion_vs_adhesion [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS]``
 
 The original study's key finding: the macroscopic cohesion tau_c follows the maximal
 microscopic attraction f_min. Here kc (0 ... 8e8 N/m at k1 = 1e8, k2 = 2e8 N/m) and f0
@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import h5py
 import matplotlib.pyplot as plt
@@ -45,7 +44,8 @@ from micro.contact import ContactModel, FrictionParameters, LudingParameters
 from micro.dem.vtk import export
 from micro.scenes.periodic_shear import periodic_shear_cell
 from micro.scenes.yield_test import yield_test
-from studies.common import headline, output_folder, parser, write_json
+from studies.common import (add_executor_options, executor_for, headline, output_folder, parser,
+                            write_json)
 
 SIGMA_PRE = 3e3
 K1, K2 = 1e8, 2e8
@@ -66,13 +66,14 @@ def model_for(kc, f0):
 def main(argv=None):
     arguments = parser(__doc__.splitlines()[0], "results/cohesion_vs_adhesion")
     arguments.add_argument("--seed", type=int, default=1)
+    add_executor_options(arguments)
     options = arguments.parse_args(argv)
     out = output_folder(options.out)
     particles = 100 if options.quick else 200
     inertial = 1e-2 if options.quick else 1e-3
     start = time.perf_counter()
     rows, tests = [], []
-    with ProcessPoolExecutor(max_workers=2) as executor:
+    with executor_for(options.scheduler, options.workers) as executor:
         for kc, f0 in laws(options.quick):
             cell = periodic_shear_cell(model_for(kc, f0), sigma=SIGMA_PRE, particles=particles,
                                        seed=options.seed, inertial=inertial)

@@ -73,7 +73,7 @@ def headline(payload: dict) -> None:
 
 
 @contextmanager
-def executor(scheduler: str | None = None, workers: int = 2):
+def executor_for(scheduler: str | None = None, workers: int = 2):
     """A ``concurrent.futures`` executor for a study's independent runs: a process pool of
     ``workers`` processes, or with ``scheduler`` (an address such as ``tcp://host:8786``) the
     executor of a ``dask.distributed`` client connected to that cluster (the workers need this

@@ -1,6 +1,7 @@
 """Study: yield loci of the three Table 1 contact laws (the original Figure 5 and Table 1).
 
-``python -m studies.yield_locus [--quick] [--out DIR] [--particles N] [--inertial I]``
+``python -m studies.yield_locus [--quick] [--out DIR] [--particles N] [--inertial I]
+[--workers N] [--scheduler ADDRESS]``
 
 For each preset (Hooke + constant adhesion; cohesive kc = 2e8; cohesive kc = 8e8 N/m, all with
 f0 = 5 nN, mu = 0.5) one yield locus at the consolidation stress sigma_pre = 3 kPa: a periodic
@@ -24,7 +25,6 @@ from __future__ import annotations
 
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import h5py
 import matplotlib.pyplot as plt
@@ -36,7 +36,8 @@ from micro.contact.presets import DEFAULT_F0
 from micro.dem.vtk import export
 from micro.scenes.periodic_shear import periodic_shear_cell
 from micro.scenes.yield_test import yield_test
-from studies.common import headline, output_folder, parser, write_json
+from studies.common import (add_executor_options, executor_for, headline, output_folder, parser,
+                            write_json)
 
 PRESETS = ("hooke", "cohesive_kc2e8", "cohesive_kc8e8")
 EXPERIMENT = {"phi": 26.0, "cohesion": 3090.0}
@@ -129,6 +130,7 @@ def main(argv=None):
     arguments.add_argument("--seed", type=int, default=1)
     arguments.add_argument("--above-tolerance", type=float, default=0.1,
                            help="relative tolerance for a preshear point above the locus")
+    add_executor_options(arguments)
     options = arguments.parse_args(argv)
     out = output_folder(options.out)
     particles = options.particles or (100 if options.quick else 200)
@@ -136,7 +138,7 @@ def main(argv=None):
     failure_strain = 0.2 if options.quick else 0.3
     start = time.perf_counter()
     results = {}
-    with ProcessPoolExecutor(max_workers=2) as executor:
+    with executor_for(options.scheduler, options.workers) as executor:
         for name in PRESETS:
             results[name] = run_preset(name, particles=particles, inertial=inertial,
                                        seed=options.seed, executor=executor,

@@ -31,6 +31,9 @@
 
 ``--quick`` (under 2 minutes on 2 cores): 100 discs at I = 1e-2, three shear points, the three
 central/low/high sets, a coarse FEM mesh: a faster but noisier locus (see the report's note).
+
+The report says whether the adhesion uncertainty is resolved at all: a paired t-test of the
+shear stresses of the low and high sets at the same normal stresses.
 """
 
 from __future__ import annotations
@@ -53,7 +56,6 @@ from homogenize.yield_locus import evaluate
 from macro.consistency import YieldLocusData, check_consistency, write_report
 from macro.io import write_vtk as write_fem_vtk
 from macro.shear_cell import SplitBox
-from micro.afm.data import PullOffData
 from micro.afm.fit import fit_pull_off
 from micro.afm.io import read_pull_off_csv
 from micro.afm.sample import load_sample, sample_path
@@ -64,7 +66,7 @@ from micro.dem.state import State
 from micro.dem.vtk import export
 from micro.validation import ParameterError
 from studies.afm_fit import bond_number, plot as afm_figure
-from studies.common import (add_executor_options, executor, headline, output_folder, parser,
+from studies.common import (add_executor_options, executor_for, headline, output_folder, parser,
                             write_json)
 from studies.pipeline import report
 from studies.pipeline.runs import point_run, preshear_run, warm_up
@@ -94,10 +96,10 @@ class Mode:
 MODES = {
     "default": Mode("default", 200, 1e-3, (0.2, 0.4, 0.6, 0.8), 0.3, True, 2000, 8, 30,
                     "200 discs per cell at I = 1e-3, four shear points, five parameter sets."),
-    "quick": Mode("quick", 100, 1e-2, (0.25, 0.5, 0.75), 0.2, False, 500, 4, 15,
+    "quick": Mode("quick", 100, 1e-2, (0.2, 0.4, 0.6, 0.8), 0.2, False, 500, 4, 15,
                   "Quick mode gives up accuracy for time: 100 discs per cell at I = 1e-2 (ten "
-                  "times the default rate, at the edge of the quasi-static regime), three shear "
-                  "points, no conjugate sets, a coarse FEM mesh (ny = 4, 5 % FEM allowance). Its "
+                  "times the default rate, at the edge of the quasi-static regime), a shorter "
+                  "failure strain (0.2), no conjugate sets, a coarse FEM mesh (ny = 4, 5 % FEM allowance). Its "
                   "locus scatters more than the default one; use the default for numbers."),
 }
 
@@ -149,24 +151,33 @@ def _locus(chain):
 
 
 def _band(chains, sigma_pre):
+    """Envelope of the loci, and whether the adhesion uncertainty is resolved: the shear
+    stresses of the high and low sets at the same target normal stresses, compared by a paired
+    t-test (:func:`scipy.stats.ttest_rel`; resolved if p < 0.05). The pairs are the
+    best-determined comparison: the cohesion itself is an extrapolation to sigma = 0 that
+    trades off against phi_lin. With conjugate sets also their largest mean shear-stress
+    deviation from the central set (same pull-off: the DEM noise seen directly)."""
     loci = [c["locus"] for c in chains if c["locus"] is not None]
     if not loci:
         raise ParameterError("chains", [c["error"] for c in chains], "at least one yield locus")
     sigma = np.linspace(0.0, 1.7 * sigma_pre, 60)
     taus = np.array([lc["cohesion"] + sigma * math.tan(math.radians(lc["phi_lin"]))
                      for lc in loci])
-    central = chains[0]["locus"]
-    half = (0.5 * (central["cohesion_interval"][1] - central["cohesion_interval"][0])
-            if central and central["cohesion_interval"] else float("nan"))
     cohesion = [lc["cohesion"] for lc in loci]
+    tau = {c["set"]["role"]: np.array([p["tau"] for p in c["points"]]) for c in chains}
+    pairs = tau["high"] - tau["low"]
+    test = stats.ttest_rel(tau["high"], tau["low"])
+    effect = {"difference": float(pairs.mean()),
+              "standard_error": float(pairs.std(ddof=1) / math.sqrt(pairs.size)),
+              "p_value": float(test.pvalue), "resolved": bool(test.pvalue < 0.05)}
+    conjugates = [float(np.mean(tau[r] - tau["central"])) for r in ("conjugate+", "conjugate-")
+                  if r in tau]
     return {"sigma": sigma, "low": taus.min(axis=0), "high": taus.max(axis=0),
             "cohesion_range": (min(cohesion), max(cohesion)),
             "sigma_c_range": (min(lc["sigma_c"] for lc in loci),
                               max(lc["sigma_c"] for lc in loci)),
             "ffc_range": (min(lc["ffc"] for lc in loci), max(lc["ffc"] for lc in loci)),
-            "dem_cohesion_halfwidth": half,
-            "band_over_scatter": (max(cohesion) - min(cohesion)) / (2 * half) if half > 0
-            else float("nan")}
+            "adhesion_effect": effect, "conjugate_deviation": max(map(abs, conjugates)) if conjugates else None}
 
 
 def _fields(chain, out):
@@ -253,7 +264,7 @@ def main(argv=None):
             "inertial": mode.inertial, "kappa_s": 1e3, "sigma_pre": SIGMA_PRE,
             "max_strain": 2.0, "version": package_version()}
     pre_specs = [dict(base, f0=s.f0, kc=s.kc) for s in sets]
-    with executor(options.scheduler, options.workers) as pool:
+    with executor_for(options.scheduler, options.workers) as pool:
         if any(store.load("preshear", spec) is None for spec in pre_specs):
             warm_up(pre_specs[0])
         pres = run_all(preshear_run, "preshear", pre_specs, store, pool)

@@ -68,7 +68,7 @@ def yield_locus_figure(chains, band, sigma_pre, path) -> None:
     figure, axis = plt.subplots(figsize=(7.2, 5), constrained_layout=True)
     sigma = np.asarray(band["sigma"])
     axis.fill_between(sigma / 1e3, np.asarray(band["low"]) / 1e3, np.asarray(band["high"]) / 1e3,
-                      color="C0", alpha=0.2, label="band from the AFM uncertainty")
+                      color="C0", alpha=0.2, label="envelope of the parameter sets' loci")
     for k, chain in enumerate(chains):
         locus = chain.get("locus")
         if locus is None:
@@ -163,12 +163,25 @@ def markdown(results: dict, figures: dict) -> str:
                     f"{locus['sigma_1']:.0f} | {_value(locus['ffc'])} |")
         lines.append(row)
     band = results["band"]
-    lines += ["", f"Band from the adhesion uncertainty: cohesion {band['cohesion_range'][0]:.0f} - "
-              f"{band['cohesion_range'][1]:.0f} Pa, sigma_c {band['sigma_c_range'][0]:.0f} - "
-              f"{band['sigma_c_range'][1]:.0f} Pa, ffc {_value(band['ffc_range'])}. The DEM scatter "
-              f"of the central locus (its 95 % cohesion interval above) is "
-              f"{band['dem_cohesion_halfwidth']:.0f} Pa half-width; the band is "
-              f"{band['band_over_scatter']:.2f} times that.", "",
+    effect = band["adhesion_effect"]
+    verdict = ("resolved: the adhesion uncertainty moves the locus by more than the DEM scatter"
+               if effect["resolved"] else
+               "not resolved: at this cell size the DEM scatter of a locus exceeds what the "
+               "adhesion uncertainty changes, so the envelope below is DEM scatter, not an "
+               "adhesion band (larger cells or more seeds would resolve it: the scatter falls "
+               "about like one over the square root of the particle count)")
+    conjugate = ("" if band["conjugate_deviation"] is None else
+                 f" The conjugate sets, whose pull-off equals the central one, deviate from its "
+                 f"shear stresses by up to {band['conjugate_deviation']:.0f} Pa on average: the "
+                 f"DEM noise seen directly.")
+    lines += ["", f"Effect of the adhesion uncertainty: the shear points of the high set lie "
+              f"{effect['difference']:.0f} +- {effect['standard_error']:.0f} Pa above those of "
+              f"the low set at the same normal stresses (mean and standard error of the paired "
+              f"differences; paired t-test p = {effect['p_value']:.2g}): **{verdict}**."
+              f"{conjugate} Envelope of all loci: "
+              f"cohesion {band['cohesion_range'][0]:.0f} - {band['cohesion_range'][1]:.0f} Pa, "
+              f"sigma_c {band['sigma_c_range'][0]:.0f} - {band['sigma_c_range'][1]:.0f} Pa, ffc "
+              f"{_value(band['ffc_range'])}.", "",
               "## 3. DEM runs", "", "| set | sigma_pre [Pa] | tau_pre [Pa] | steady at strain | I "
               "| kappa_s | Bond number | wall time [s] |", "|---|---|---|---|---|---|---|---|"]
     for chain in results["chains"]:

@@ -47,8 +47,14 @@ def test_quick_pipeline_numbers_are_physical(quick):
         assert locus["sigma_1"] > pre["sigma_pre"]
     low, high = (results["chains"][k]["set"]["pull_off"] for k in (1, 2))
     assert low < results["chains"][0]["set"]["pull_off"] < high
+    effect = results["band"]["adhesion_effect"]
+    assert math.isfinite(effect["difference"]) and effect["standard_error"] > 0
+    tau = {c["set"]["role"]: np.array([p["tau"] for p in c["points"]]) for c in results["chains"]}
+    assert effect["difference"] == pytest.approx(np.mean(tau["high"] - tau["low"]), rel=1e-12)
+    t = effect["difference"] / effect["standard_error"]              # paired t, 3 dof
+    assert effect["resolved"] == (abs(t) > 3.182)                     # t_0.975(3) = 3.182
     fem = results["fem"]
-    assert len(fem["points"]) == 3
+    assert len(fem["points"]) == 4
     for point in fem["points"]:   # the FEM limit reproduces the locus (Davis, 5 % at ny = 4)
         assert point["tau_fem"] == pytest.approx(point["tau_locus"], rel=0.05)
 
@@ -62,10 +68,10 @@ def test_every_output_file_opens(quick):
         with h5py.File(out / name, "r") as handle:
             assert len(handle.keys()) > 0
     with h5py.File(out / "pipeline.h5", "r") as handle:
-        assert handle["chains/central/shear_points"].shape == (3, 2)
+        assert handle["chains/central/shear_points"].shape == (4, 2)
         assert handle["afm/data/pull_off"].size > 10
     runs = sorted((out / "runs").glob("*.h5"))
-    assert len(runs) == 12                                  # 3 preshears + 9 shear points
+    assert len(runs) == 15                                  # 3 preshears + 12 shear points
     fields = pyvista.read(out / "fields.vti")
     assert fields.n_points > 100 and "stress" in " ".join(fields.array_names)
     for name in ("cell_particles.vtu", "cell_contacts.vtu", "fem_point0.vtu"):
@@ -93,7 +99,7 @@ def test_resume_reuses_finished_runs_and_gives_the_same_report(quick):
     for path in points[:4]:         # an interrupted run: four shear points never finished
         path.unlink()
     again = main(["--quick", "--out", str(out)])
-    assert again["runs"] == {"computed": 4, "reused": 8}
+    assert again["runs"] == {"computed": 4, "reused": 11}
     assert _without_timings(again) == _without_timings(first)
 
 
