@@ -43,16 +43,19 @@ sigma_lid = F_N / (W L_z); the lid height; the shear displacement u.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from micro.contact.parameters import ContactModel
+from micro.dem.engine import Engine
 from micro.dem.neighbours import build_pairs
 from micro.dem.packing import _push_apart, random_packing
 from micro.dem.scene import (TIO2_DENSITY, Box, Effects, Particles, Scene, Servo,
                              SizeDistribution, Wall)
+from micro.dem.state import State
 from micro.dem.walls import segment
 from micro.scenes.scaling import (Scaling, inertial_number, scale_for_shear, shear_rate_for,
                                   stiffness_number, steps_per_unit_strain)
@@ -264,6 +267,22 @@ def set_drive(engine, geometry: JenikeGeometry, velocity: float) -> None:
     v = finite("velocity", velocity)
     for k in geometry.upper_ring:
         engine.state.wall_velocity[k, 0] = v
+
+
+def with_lid_stress(engine: Engine, geometry: JenikeGeometry, sigma: float) -> Engine:
+    """A new engine that continues ``engine``'s state (same clock, dt, drive and history) with
+    the lid's servo aiming at ``sigma`` [Pa]: the target force F* = sigma W L_z lives in the
+    state's servo table, rebuilt from the scene, so a scene with the new Servo continues the
+    state (the Jenike counterpart of :func:`micro.scenes.periodic_shear.with_normal_stress`)."""
+    positive("sigma", sigma)
+    scene = engine.scene
+    lid = scene.walls[geometry.lid]
+    walls = list(scene.walls)
+    walls[geometry.lid] = dataclasses.replace(lid, servo=dataclasses.replace(lid.servo,
+                                                                             stress=sigma))
+    new_scene = scene.replace(walls=tuple(walls))
+    return Engine(new_scene, threads=engine.threads,
+                  state=State.from_arrays(new_scene, engine.state.arrays()))
 
 
 def jenike_measurements(engine, geometry: JenikeGeometry) -> JenikeReading:

@@ -1,0 +1,296 @@
+"""Physics checks of the shear cells (issue 4): the periodic cell's steady friction does not
+depend on the rate, the periodic and the Jenike cell agree on it, and the Jenike cell survives
+a strongly cohesive packing sheared far below its preshear stress.
+
+Each tolerance comes from a measurement (numbers in the test docstrings; the exploration runs
+used the same protocols on other seeds and sizes). The expensive runs are module fixtures
+shared by the assertions; CPU times on one core after compilation (measured): periodic cell
+~60 s, cohesionless Jenike cell ~9 s, cohesive Jenike cell ~18 s; the file ~95 s.
+
+Notation: mu = tau / sigma, the steady effective friction of a packing of discs with contact
+friction 0.5; I the inertial number; d the mean diameter.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from micro.contact import table1_preset
+from micro.dem.engine import Engine
+from micro.dem.scene import Effects
+from micro.scenes.jenike import (consolidate, jenike_cell, jenike_measurements, shear,
+                                 with_lid_stress)
+from micro.scenes.periodic_shear import periodic_shear_cell, shear_record, with_normal_stress
+from micro.scenes.scaling import inertial_number
+
+SIGMA = 3e3                                  # Pa
+HOOKE = table1_preset("hooke", f0=0.0)       # mu = 0.5, k = 1e8 N/m physical (scaled below)
+COHESIONLESS = Effects(adhesion=False, plasticity=False, friction=True, rotation=True,
+                       damping=True)
+
+# ---- periodic cell: one packing, sheared to steady flow, then two rates from the same state --
+# 1200 discs (about 35 x 35 d): in cells of 300-400 discs tau/sigma wanders by +-0.04 over
+# 0.05-0.1 of strain (measured; the standard error of a 0.3-strain mean was 0.02-0.03), in
+# 1200-1600 discs the wandering is several times smaller. Starting at the area fraction of steady
+# flow (0.810-0.818 measured, the default 0.82 is denser and dilates over ~0.3 of strain) the
+# transient of tau/sigma is over after ~0.07 of strain (measured).
+PERIODIC = dict(particles=1200, area_fraction=0.815, seed=2)
+PREP_STRAIN = 0.1      # at I = 1e-3, from the random packing to steady flow
+FAST_STRAIN = 0.15     # measured at I = 1e-3 (9.6e4 steps per 0.1 strain)
+SLOW_STRAIN = 0.1      # measured at I = 3e-4 (3.3 times the steps per strain)
+SAMPLE_STRAIN = 0.002
+BLOCK_STRAIN = 0.025   # block means: the block standard error is flat from 0.02 to 0.05 strain
+
+
+def _shear_periodic(engine, strain):
+    """Shear a Lees-Edwards engine by ``strain``; the record of shear_record (SI)."""
+    rate = engine.scene.lees_edwards.shear_rate
+    per_strain = 1.0 / (rate * engine.scene.dt)
+    series = engine.run(int(round(strain * per_strain)),
+                        sample_every=max(int(round(SAMPLE_STRAIN * per_strain)), 1))
+    return shear_record(series, rate)
+
+
+def steady_friction(record, strain):
+    """Mean tau/sigma of a steady record of ``strain`` and its standard error from block means
+    of BLOCK_STRAIN (the blocks are longer than the correlation of the samples)."""
+    ratio = record["tau"] / record["sigma"]
+    blocks = np.array([b.mean() for b in np.array_split(ratio,
+                                                        int(round(strain / BLOCK_STRAIN)))])
+    return float(blocks.mean()), float(blocks.std(ddof=1) / math.sqrt(blocks.size))
+
+
+@pytest.fixture(scope="module")
+def periodic_runs():
+    cell = periodic_shear_cell(HOOKE, sigma=SIGMA, inertial=1e-3, effects=COHESIONLESS,
+                               **PERIODIC)
+    fast = Engine(cell.scene)
+    _shear_periodic(fast, PREP_STRAIN)
+    slow = with_normal_stress(fast, SIGMA, shear_rate=0.3 * cell.scaling.shear_rate)
+    particles = cell.scene.particles
+    rates = {name: inertial_number(engine.scene.lees_edwards.shear_rate,
+                                   particles.mean_diameter, particles.density, SIGMA)
+             for name, engine in (("fast", fast), ("slow", slow))}
+    return {"fast": _shear_periodic(fast, FAST_STRAIN),
+            "slow": _shear_periodic(slow, SLOW_STRAIN), "inertial": rates}
+
+
+@pytest.mark.slow
+def test_periodic_steady_friction_does_not_depend_on_the_rate(periodic_runs):
+    """Steady tau/sigma of cohesionless mu = 0.5 discs at I = 1e-3 and I = 3e-4 agree.
+
+    Both rates continue the same steadily flowing packing (1200 discs, 0.1 strain at I = 1e-3);
+    mu is the mean over 0.15 (I = 1e-3) and 0.1 (I = 3e-4) of strain, its standard error from
+    block means of 0.025 strain. Measured on this cell (seed 2): 0.282 +- 0.016 and
+    0.288 +- 0.009; the same protocol on seed 3: 0.288 +- 0.013 and 0.296 +- 0.015; on seed 1
+    (other starts) 0.297 +- 0.009 / 0.277 +- 0.003 (default area fraction 0.82, 0.15 strain of
+    preparation) and 0.266 +- 0.013 / 0.292 +- 0.010 (area fraction 0.80). The differences
+    (-0.006, -0.008, +0.020, -0.026) change sign, are 0.3-2.2 combined standard errors and
+    scatter by 0.019 between runs: the absolute bound 0.06 is 3 times that scatter (the mu(I)
+    law predicts ~0.002 between these rates, far below the resolution). Each standard error is
+    below 0.03 (measured 0.003-0.016, the target 0.02 met in all runs). Both values lie in the
+    quasi-static range of 2D discs with mu = 0.5 (0.25-0.3 in the literature; measured here
+    0.266-0.297 over all runs, also 0.261 +- 0.011 over 1.3 strain of 400 discs and
+    0.277 +- 0.004 over 0.35 strain of 1600 discs), asserted as 0.23-0.35. The servo holds
+    sigma_yy to 0.03 % on average (measured 3000.0-3000.9 Pa), asserted to 1 %."""
+    fast, slow = periodic_runs["fast"], periodic_runs["slow"]
+    assert periodic_runs["inertial"]["fast"] == pytest.approx(1e-3, rel=0.01)
+    assert periodic_runs["inertial"]["slow"] == pytest.approx(3e-4, rel=0.01)
+    mu_fast, error_fast = steady_friction(fast, FAST_STRAIN)
+    mu_slow, error_slow = steady_friction(slow, SLOW_STRAIN)
+    combined = math.hypot(error_fast, error_slow)
+    message = (mu_fast, error_fast, mu_slow, error_slow)
+    assert 0.0 < error_fast < 0.03 and 0.0 < error_slow < 0.03, message
+    assert abs(mu_fast - mu_slow) < 3.0 * combined, message
+    assert abs(mu_fast - mu_slow) < 0.06, message
+    for mu in (mu_fast, mu_slow):
+        assert 0.23 < mu < 0.35, message
+    for record in (fast, slow):
+        assert np.all(np.isfinite(record["tau"]))
+        assert record["sigma"].mean() == pytest.approx(SIGMA, rel=0.01)
+
+
+# ---- Jenike cell, cohesionless: the same material as the periodic cell ----------------------
+JENIKE_N = 200
+JENIKE_TRAVEL = 6.0   # d; the first 2 d are the dilatant transient (peak)
+
+
+@pytest.fixture(scope="module")
+def jenike_cohesionless():
+    scene, geometry = jenike_cell(JENIKE_N, model=HOOKE, sigma=SIGMA, porosity=0.18, seed=2,
+                                  inertial=1e-3, kappa_s=1e3, effects=COHESIONLESS)
+    engine = Engine(scene)
+    start = consolidate(engine, geometry, 60_000)
+    record = shear(engine, geometry, JENIKE_TRAVEL * geometry.diameter)
+    return geometry, start, record
+
+
+@pytest.mark.slow
+def test_jenike_and_periodic_cells_agree_on_the_steady_friction(jenike_cohesionless,
+                                                               periodic_runs):
+    """Jenike tau/sigma_lid (mean tau over u = 2-6 d divided by the mean lid stress there) of the
+    same cohesionless mu = 0.5 material at 3 kPa and I = 1e-3 against the periodic cell's steady
+    mu at I = 1e-3.
+
+    Measured: the split cell reads higher. Jenike 0.406 (this cell, seed 2), 0.341 and 0.391
+    (seeds 3, 4; 200 discs; block standard errors 0.03-0.04 over 0.5 d of travel) and 0.362 for
+    800 discs (W = 46 d), against the periodic 0.266-0.297 (mean 0.284 over four runs): ratios
+    1.20-1.43 to the periodic mean (this pair 0.406 / 0.282 = 1.44). Wall friction on the upper
+    ring does not explain it: the side walls' vertical friction adds 2.5 % to the normal force
+    on the split plane (measured wall forces, seed 2), and the lower ring carries the upper
+    ring's x force to 2.5 %. What is left (not separated here): the band forced between two
+    rigid rings, the rims at the split, and a band still dilating (lid rising by ~0.2 % of H per
+    d of travel after 2 d in the 800-disc cell). The tolerance is the measured ratio 1.32 +- 3 x
+    its scatter 0.12 (Jenike and periodic scatter combined), i.e. 1.0-1.7: the split cell reads
+    at least the wall-free value and less than 1.7 times it. The 25 % agreement one might hope
+    for does not hold in cells of this size."""
+    geometry, start, record = jenike_cohesionless
+    u = (record["shear_displacement"] - start.shear_displacement) / geometry.diameter
+    steady = u >= 2.0
+    assert steady.sum() > 100
+    mu_jenike = record["tau"][steady].mean() / record["sigma_lid"][steady].mean()
+    mu_periodic, _ = steady_friction(periodic_runs["fast"], FAST_STRAIN)
+    assert 1.0 < mu_jenike / mu_periodic < 1.7, (mu_jenike, mu_periodic)
+
+
+# ---- Jenike cell, hard case: strong cohesion, sheared at a tenth of the preshear stress -----
+
+def largest_overlaps(engine):
+    """Largest disc-disc and disc-wall overlap [m] of the current state (from the Verlet lists;
+    a finite wall counts only where the disc centre projects into its current extent)."""
+    s = engine.state
+    gap = s.position[s.pair_i] - s.position[s.pair_j]
+    pair = np.max(s.radius[s.pair_i] + s.radius[s.pair_j] - np.hypot(gap[:, 0], gap[:, 1]),
+                  initial=0.0)
+    normal, x = s.wall_normal[s.wall_w], s.position[s.wall_i]
+    distance = np.sum(normal * x, axis=1) - s.wall_offset[s.wall_w]
+    along = -normal[:, 1] * x[:, 0] + normal[:, 0] * x[:, 1]
+    extent = s.wall_extent[s.wall_w]
+    inside = (extent[:, 0] == 0.0) | ((along >= extent[:, 1]) & (along <= extent[:, 2]))
+    wall = np.max(np.where(inside, s.radius[s.wall_i] - distance, 0.0), initial=0.0)
+    return float(pair), float(wall)
+
+
+def test_with_lid_stress_continues_the_run_and_sets_the_new_target():
+    """with_lid_stress is exact: at the same stress it continues bit-identically; a new stress
+    lands in the servo's target force F* = sigma W L_z."""
+    scene, geometry = jenike_cell(JENIKE_N, model=HOOKE, sigma=SIGMA, porosity=0.18, seed=2,
+                                  inertial=2e-3, effects=COHESIONLESS)
+    engine = Engine(scene)
+    engine.advance(300)
+    same = with_lid_stress(engine, geometry, SIGMA)
+    low = with_lid_stress(engine, geometry, 300.0)
+    engine.advance(500)
+    same.advance(500)
+    assert np.array_equal(engine.state.position, same.state.position)
+    assert np.array_equal(engine.state.wall_offset, same.state.wall_offset)
+    target = low.state.wall_servo[geometry.lid, 1]
+    assert target == pytest.approx(300.0 * geometry.width * geometry.thickness, rel=1e-12)
+    assert low.state.step == 300 and low.scene.dt == scene.dt
+
+
+COHESIVE_LOW = 0.1 * SIGMA        # Pa
+PRESHEAR_TRAVEL = 3.0             # d at sigma_pre
+LOW_TRAVEL = 3.0                  # d at sigma_pre / 10
+
+
+@pytest.fixture(scope="module")
+def cohesive_far_below():
+    """kc = 8e8 N/m preset (f0 = 5 nN, all effects on), 200 discs at I = 2e-3: consolidated and
+    presheared at 3 kPa, lid stress cut to 300 Pa, 20,000 steps (~400 t_c) at rest, sheared.
+    I = 2e-3 as in test_jenike.py: cheaper and harder on the servo than 1e-3 (its lag grows
+    with the dilation rate)."""
+    scene, geometry = jenike_cell(JENIKE_N, model=table1_preset("cohesive_kc8e8"), sigma=SIGMA,
+                                  porosity=0.18, seed=2, inertial=2e-3, kappa_s=1e3)
+    engine = Engine(scene)
+    consolidate(engine, geometry, 60_000)
+    pre = shear(engine, geometry, PRESHEAR_TRAVEL * geometry.diameter)
+    pre_overlaps = largest_overlaps(engine)
+    low = with_lid_stress(engine, geometry, COHESIVE_LOW)
+    relaxed = consolidate(low, geometry, 20_000)
+    records, overlaps = [], []
+    for _ in range(int(2 * LOW_TRAVEL)):
+        records.append(shear(low, geometry, 0.5 * geometry.diameter))
+        overlaps.append(largest_overlaps(low))
+    record = {key: np.concatenate([r[key] for r in records]) for key in records[0]}
+    return {"geometry": geometry, "pre": pre, "pre_overlaps": pre_overlaps, "engine": low,
+            "relaxed": relaxed, "record": record, "overlaps": np.array(overlaps)}
+
+
+@pytest.mark.slow
+def test_cohesive_jenike_far_below_the_preshear_does_not_explode(cohesive_far_below):
+    """No explosion: finite state, every disc inside its ring and below the lid, the lid below
+    twice the filled height H (the ring walls reach 2.5 H), overlaps bounded.
+
+    Measured on this cell (seed 2, I = 2e-3, 3 d at 3 kPa, then 3 d at 300 Pa): lid at 1.19 H
+    after the preshear, at most 1.33 H at 300 Pa (the cohesive block dilates strongly; longer
+    runs, 4 d + 4 d, reached 1.42 H at I = 2e-3 and 1.51 H at I = 1e-3). Largest overlaps
+    3.8 % d (disc-disc) and 6.0 % d (disc-wall) at the end of the preshear, at most 4.3 % and
+    5.2 % d at 300 Pa; 7.1-9.5 % d in the 4 d + 4 d runs. Large but bounded, and not an
+    instability: contact forces reach 20-45 times sigma d L_z (-23 to +46 measured), on and next
+    to the driving upper-left wall, because the drive force of a material with tau ~ 2 sigma_pre
+    goes through a ring only H / 2 = 4 d high, and at kappa_s = 1e3 such a force is a few per
+    cent of d of overlap (the periodic cell with the same law, stress and kappa_s has no such
+    wall and stays at 1.0-1.4 % d). The bound 0.15 d is 1.6 times the largest value measured in
+    any run; an explosion shows as tens of per cent or NaN.
+
+    Physics: cohesion raises tau/sigma at the low stress above its preshear value
+    (tau = c + sigma tan phi): measured 1.42 at 3 kPa and 6.2 at 300 Pa here."""
+    c = cohesive_far_below
+    g, engine, record = c["geometry"], c["engine"], c["record"]
+    s = engine.state
+    assert np.isfinite(s.position).all() and np.isfinite(s.velocity).all()
+    assert np.isfinite(s.omega).all()
+    for key in ("tau", "sigma_lid", "lid_height", "shear_displacement"):
+        assert np.isfinite(record[key]).all()
+    reading = jenike_measurements(engine, g)
+    u = reading.shear_displacement
+    x, y = s.position.T
+    lower = (y <= g.y_gap) & (x >= 0.0) & (x <= g.width)
+    upper = (y >= g.y_gap) & (x >= u) & (x <= g.width + u) & (y <= reading.lid_height)
+    assert np.all(lower | upper)
+    height = 2.0 * g.y_gap
+    assert np.all(record["lid_height"] < 2.0 * height), record["lid_height"].max() / height
+    largest = max(max(c["pre_overlaps"]), float(c["overlaps"].max()))
+    assert largest < 0.15 * g.diameter, largest / g.diameter
+    pre, travel = c["pre"], record["shear_displacement"] - c["relaxed"].shear_displacement
+    late_pre = pre["shear_displacement"] >= (PRESHEAR_TRAVEL - 2.0) * g.diameter
+    ratio_pre = pre["tau"][late_pre].mean() / pre["sigma_lid"][late_pre].mean()
+    late = travel >= 1.0 * g.diameter
+    ratio_low = record["tau"][late].mean() / record["sigma_lid"][late].mean()
+    assert ratio_low > ratio_pre > 0.0, (ratio_low, ratio_pre)
+
+
+@pytest.mark.slow
+def test_cohesive_jenike_lid_servo_stays_stable_far_below_the_preshear(cohesive_far_below):
+    """The lid servo stays stable at a tenth of the preshear stress: it unloads the packing (the
+    mean lid stress over u >= 1 d at 300 Pa lies between 0 and sigma_pre / 2; measured 898 Pa
+    here, 1,129 Pa in a 4 d + 4 d run, 593 Pa at I = 1e-3) and does not oscillate away: the
+    mean over each 1 d of travel stays compressive and below sigma_pre (measured 1,029, 1,295
+    and 496 Pa; 0.5 d means 368-1,573 Pa). Its accuracy is the xfail test below."""
+    c = cohesive_far_below
+    g, record = c["geometry"], c["record"]
+    travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
+    late = travel >= 1.0
+    assert 0.0 < record["sigma_lid"][late].mean() < 0.5 * SIGMA
+    for start in np.arange(0.0, LOW_TRAVEL - 0.5, 1.0):
+        window = (travel >= start) & (travel < start + 1.0)
+        assert 0.0 < record["sigma_lid"][window].mean() < SIGMA, start
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "the lid servo is proportional only: against a dilating packing it lags by "
+    "k_wall tau v_dil, several times F* at a low target (mean lid stress at 300 Pa: 898 Pa "
+    "here; 1,129 Pa with tau = 2 t_c and 694 Pa with 1 t_c in 4 d + 4 d runs at I = 2e-3, "
+    "593 Pa with 2 t_c at I = 1e-3; +31 % at the 3 kPa preshear); needs an integral or "
+    "feed-forward term in micro.dem.kernels.servo_update"))
+def test_cohesive_jenike_lid_servo_holds_a_tenth_of_the_preshear(cohesive_far_below):
+    """The mean lid stress over u >= 1 d at 300 Pa is within 25 % of the target (the periodic
+    cell's height servo holds 300 Pa to 13-25 % with this law)."""
+    c = cohesive_far_below
+    g, record = c["geometry"], c["record"]
+    travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
+    late = travel >= 1.0
+    assert record["sigma_lid"][late].mean() == pytest.approx(COHESIVE_LOW, rel=0.25)
