@@ -213,7 +213,8 @@ def _fem(chain, mode, out):
         write_fem_vtk(out / f"fem_point{k}.vtu", run.solver)
     p = check.parameters
     return {"c": p.c, "phi": p.phi, "psi": p.psi, "interpretation": p.interpretation,
-            "tolerance": f"{check.tolerance_source}, plus a FEM allowance of {allowance:.0%} "
+            "tolerance": f"the 95 % prediction interval of each DEM point about the locus (t, "
+                         f"n - 2 degrees of freedom), plus a FEM allowance of {allowance:.0%} "
                          f"(ny = {mode.fem_ny})",
             "passed": check.passed,
             "points": [{"sigma": q.sigma, "tau_dem": q.tau_dem, "tau_low": q.tau_low,

@@ -1,0 +1,149 @@
+"""studies.shear_porosity and studies.shear_band, --quick, in-process: every file opens and the
+numbers are physical (porosities as prepared, stress ratios, lid servo, band near the gap).
+
+Both quick runs are seeded and the serial kernel is deterministic, so the measured values
+quoted in the comments are what these runs give (about 22 s and 12 s of one core after numba
+compilation: 250 discs at three porosities, 400 discs for the band).
+"""
+
+import json
+
+import h5py
+import matplotlib.image
+import meshio
+import numpy as np
+import pytest
+
+from micro.validation import ParameterError
+from studies import shear_band, shear_porosity
+
+
+@pytest.fixture(scope="module")
+def porosity_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("shear_porosity")
+    return out, shear_porosity.main(["--quick", "--out", str(out)])
+
+
+@pytest.fixture(scope="module")
+def band_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("shear_band")
+    return out, shear_band.main(["--quick", "--out", str(out)])
+
+
+def test_porosity_files_open(porosity_run):
+    out, rows = porosity_run
+    saved = json.loads((out / "shear_porosity.json").read_text())
+    assert len(saved["rows"]) == len(shear_porosity.TARGETS) == 3
+    assert saved["rows"][0]["scaling"]["kappa_s"] == pytest.approx(1e3)
+    for name in ("tau", "volume", "network"):
+        path = out / f"shear_porosity_{name}.png"
+        assert path.stat().st_size > 30_000
+        assert matplotlib.image.imread(path).shape[0] > 400
+    with h5py.File(out / "shear_porosity.h5") as handle:
+        for target in shear_porosity.TARGETS:
+            group = handle[f"cohesive_kc8e8/eps_{target:.2f}"]
+            n = group["tau"].shape[0]
+            assert n > 50 and group["volumetric_strain"].shape == (n,)
+            assert group["sigma_split"].shape == (n,)
+            assert group.attrs["behaviour"] in shear_porosity.BEHAVIOURS
+    mesh = meshio.read(out / "shear_porosity_cohesive_kc8e8_eps0.18_particles.vtu")
+    assert mesh.points.shape[0] == 250 and "velocity" in mesh.point_data
+    contacts = meshio.read(out / "shear_porosity_cohesive_kc8e8_eps0.18_contacts.vtu")
+    assert contacts.cell_data["normal_force"][0].size > 250   # a connected network, Z > 2
+
+
+def test_porosities_as_prepared(porosity_run):
+    # interior porosity within 0.005 of 0.18 and 0.20 (measured 0.177, 0.200); 0.16 is met
+    # (0.162) or, if the frictionless trial is still looser, that densest trial is reported
+    _, rows = porosity_run
+    reached = [row["consolidated"]["interior_porosity"] for row in rows]
+    assert reached == sorted(reached) and reached[-1] - reached[0] > 0.02
+    for row in rows:
+        c = row["consolidated"]
+        assert c["cell_porosity"] > c["interior_porosity"]   # looser disc layers at the walls
+        if row["target_porosity"] > 0.16:
+            assert row["target_met"]
+        else:
+            assert row["target_met"] or row["mu_prep"] == 0.0
+        assert abs(c["sigma_lid"] / shear_porosity.SIGMA - 1.0) < 0.02
+        assert 0.4 < c["gap_over_height"] < 0.6
+
+
+def test_shear_is_physical(porosity_run):
+    _, rows = porosity_run
+    for row in rows:
+        end = row["end"]
+        assert row["behaviour"] in shear_porosity.BEHAVIOURS
+        assert row["escaped"] == 0
+        assert all(np.isfinite(value) for value in end.values())
+        assert 0.1 < end["tau_over_sigma_lid"] < 3.0        # measured 1.22-1.59
+        assert 0.1 < end["friction_split"] < 3.0            # measured 1.03-1.29
+        # servo lag of a dilating packing at I = 2e-3: mean lid stress +17 % to +24 %
+        assert 0.95 < row["sigma_lid_mean_over_target"] < 1.35
+        # the kc = 8e8 N/m law (Bo = 1.1) dilates at every porosity (measured +7 to +10 %)
+        assert row["measures"]["volumetric_strain_end"] > 0.02
+        assert row["behaviour"].endswith("with dilatancy")
+        groups = row["dimensionless_groups"]
+        assert groups["inertial_number"] == pytest.approx(2e-3, rel=1e-6)
+        assert 1.0 < groups["bond_number"] < 1.3
+        assert row["band_height"] > 2.0 * row["diameter"]
+    # a resolved erf fit puts the shear zone at the split plane (measured 5.0 and 5.7 d against
+    # the gap at 5.0 d, h_0.9 = 5.0 and 9.7 d); in this cell 9 d high the densest packing's
+    # shear is spread over the cell (h_0.9 = 12.2 d), which the flag says
+    resolved = [row for row in rows if row["band_resolved"]]
+    assert resolved
+    for row in resolved:
+        assert abs(row["band_centre"] - row["y_gap"]) < 3.0 * row["diameter"]
+
+
+def test_behaviour_rules():
+    d = 1.0
+    u = np.linspace(0.01, 4.0, 400)
+    peak = 1.0 + 0.6 * np.exp(-((u - 0.8) / 0.3) ** 2)
+    assert shear_porosity.behaviour(u, peak, 0.03 * u / 4, d)["name"] == \
+        "peak then softening with dilatancy"
+    assert shear_porosity.behaviour(u, np.ones_like(u), 0.0 * u, d)["name"] == \
+        "steady flow at constant volume"
+    assert shear_porosity.behaviour(u, 1.0 + 0.2 * u, -0.02 * u / 4, d)["name"] == \
+        "hardening with compaction"
+
+
+def test_band_files_and_numbers(band_run):
+    out, result = band_run
+    band, d = result["band"], result["diameter"]
+    # measured: y_c 1.01 +- 0.07 d below the gap, h_sz = 4.6 +- 0.3 d in a cell 12 d high
+    assert 0.0 < band["centre"] < band["lid_height_min"]
+    assert abs(band["centre_over_gap_diameters"]) < 3.0
+    assert 2.0 * d < band["height"] < 0.8 * band["lid_height_min"]
+    assert 0.0 < band["height_stderr"] < band["height"]
+    assert 0.0 < band["centre_stderr"] < 0.5 * d
+    assert band["gamma"] == pytest.approx(band["shear_displacement"] / band["height"])
+    assert 0.8 < band["jump_over_ring_velocity"] < 1.2    # measured 0.98
+    assert result["escaped"] == 0
+    with h5py.File(out / "shear_band.h5") as handle:
+        velocity = handle["profile/velocity"][()]
+        counts = handle["profile/counts"][()]
+        assert np.all(np.isfinite(velocity[counts > 0]))
+        # the top slabs move with the ring, the bottom ones far slower
+        assert velocity[counts > 0][-1] > 3.0 * velocity[counts > 0][0]
+        porosity = handle["profile/porosity"][()]
+        assert np.all((porosity > 0.05) & (porosity < 0.6))
+    assert matplotlib.image.imread(out / "shear_band.png").shape[0] > 400
+    assert json.loads((out / "shear_band.json").read_text())["band"]["gamma"] > 0
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["--presets", "granite"], "--presets"),
+    (["--travel", "-1"], "--travel"),
+    (["--inertial", "0.5"], "--inertial"),
+])
+def test_bad_porosity_options(tmp_path, argv, name):
+    with pytest.raises(ParameterError) as info:
+        shear_porosity.main(argv + ["--quick", "--out", str(tmp_path)])
+    assert info.value.name == name
+
+
+def test_bad_band_window(tmp_path):
+    with pytest.raises(ParameterError) as info:
+        shear_band.main(["--quick", "--travel", "1", "--window", "2", "--out", str(tmp_path)])
+    assert info.value.name == "--window"
