@@ -189,7 +189,7 @@ def main(argv=None):
         print(effect_table(particles, box, args.steps, args.threads, args.warmup, args.repeat))
     scene = make_scene(particles, box, parse_effects(args.effects))
     r = measure(scene, args.steps, args.threads, args.warmup, args.repeat)
-    engine = r.pop("engine")
+    r.pop("engine")
     print(f"effects: {r['effects']}  dt = {r['dt']:.3e} s  threads = {r['threads']}")
     print(f"first call (compile or cache load + 1 step): {r['first_call_s']:.2f} s")
     print(f"{r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s "

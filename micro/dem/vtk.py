@@ -36,7 +36,6 @@ def particle_stress(engine) -> np.ndarray:
                                   s.position[j, 1], s.box)
         dist = np.hypot(dx, dy)
         nvec = np.array([dx, dy]) / dist
-        tvec = np.array([-nvec[1], nvec[0]])
         f = rec[p, 0] * nvec + rec[p, 1:3]
         contrib = 0.5 * np.outer(f, [dx, dy])
         out[i] += contrib

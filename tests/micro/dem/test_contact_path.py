@@ -1,6 +1,5 @@
 """The DEM normal force equals normal_force_path on the same overlap history; stick-slip."""
 
-import math
 
 import numpy as np
 import pytest
