@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,7 +54,7 @@ from micro.contact.parameters import ContactModel
 from micro.dem.engine import Engine
 from micro.dem.neighbours import build_pairs
 from micro.dem.packing import _push_apart, random_packing
-from micro.dem.scene import (TIO2_DENSITY, Box, Effects, Particles, Scene, Servo,
+from micro.dem.scene import (TIO2_DENSITY, AuditWarning, Box, Effects, Particles, Scene, Servo,
                              SizeDistribution, Wall)
 from micro.dem.state import State
 from micro.dem.walls import segment
@@ -217,7 +218,13 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     width, height = (float(v) for v in periodic.length)
     position = np.array(packing.position)
     d = packing.mean_diameter
-    _fit_into_cell(position, packing.radius, width, height, max_overlap * d)
+    worst = _fit_into_cell(position, packing.radius, width, height, max_overlap * d)
+    if worst > max_overlap * d:
+        warnings.warn(f"the fill left overlaps up to {worst / d:.3g} d (max_overlap = "
+                      f"{max_overlap:g} d): a plastic law stores them as a preload, so the "
+                      f"packing behaves as consolidated above sigma; fill below jamming and "
+                      f"consolidate (as studies.shear_porosity does)", AuditWarning,
+                      stacklevel=2)
     particles = Particles(position, packing.radius, density=packing.density,
                           thickness=packing.thickness)
     if kappa_s is None:

@@ -6,13 +6,14 @@ One small cell (200 discs, kappa_s = 1e3, I = 2e-3) is built once per module and
 """
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 
 from micro.contact import table1_preset
 from micro.dem.engine import Engine
-from micro.dem.scene import Effects, Scene
+from micro.dem.scene import AuditWarning, Effects, Scene
 from micro.scenes.jenike import (ASTM_HEIGHT_RATIO, consolidate, jenike_cell,
                                  jenike_measurements, set_drive, shear)
 from micro.validation import ParameterError
@@ -161,3 +162,14 @@ def test_too_few_particles():
     assert "diameters" in info.value.allowed
     with pytest.raises(ParameterError, match="n_particles"):
         jenike_cell(200.5, model=MODEL, sigma=SIGMA, porosity=0.18)
+
+
+def test_a_fill_that_leaves_a_preload_is_reported():
+    """A dense fill (porosity 0.16 with 200 discs) cannot relax its overlaps below max_overlap;
+    a plastic law would store them as a preload, so the cell says so. A fill below jamming
+    (area fraction 0.74) relaxes them and stays silent."""
+    with pytest.warns(AuditWarning, match="preload"):
+        jenike_cell(N, model=MODEL, sigma=SIGMA, porosity=0.16, seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", AuditWarning)
+        jenike_cell(N, model=MODEL, sigma=SIGMA, area_fraction=0.74, seed=1)
