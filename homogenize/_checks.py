@@ -5,14 +5,20 @@ and the allowed range, so that a caller can fix the input without reading code.
 """
 from __future__ import annotations
 
+import re
+
 import numpy as np
+
+#: ``np.float64(2.5)`` / ``np.int64(3)`` as numpy >= 2 writes them inside f-strings
+_NUMPY_REPR = re.compile(r"np\.(?:float|int|uint|bool_?)\d*\(([^()]*)\)")
 
 
 def fail(name: str, value, allowed: str, why: str = "") -> None:
     """Raise ``ValueError("name = value: why; allowed: allowed")``."""
     value = _plain(value)
     reason = f": {why}" if why else ""
-    raise ValueError(f"{name} = {value!r}{reason}; allowed: {allowed}")
+    message = f"{name} = {value!r}{reason}; allowed: {allowed}"
+    raise ValueError(_NUMPY_REPR.sub(r"\1", message))
 
 
 def _plain(value):

@@ -128,8 +128,9 @@ def steady_state_circle(sigma_pre: float, tau_pre: float, cohesion: float, phi: 
     b = np.tan(np.radians(phi))
     s, r, code = (float(x) for x in tangent_circle_arrays(sigma_pre, tau_pre, cohesion, b, rtol,
                                                           above_tolerance))
+    sigma_pre, tau_pre = float(sigma_pre), float(tau_pre)
     if code == -1:
-        tau_line = cohesion + sigma_pre * b
+        tau_line = float(cohesion + sigma_pre * b)
         raise ValueError(
             f"preshear = ({sigma_pre!r}, {tau_pre!r}) Pa lies above the linearised yield locus "
             f"(tau = {tau_line!r} Pa there): no Mohr circle through it can touch the locus without "

@@ -49,7 +49,9 @@ __all__ = ["YieldLocus", "evaluate", "save_json", "load_json", "flowability", "f
 
 Interval = tuple[float, float] | None
 
-#: |c| below C_ROUNDOFF * max(tau) is round-off of the least-squares fit and is taken as 0
+#: |c| below C_ROUNDOFF * max(tau) is round-off of the least-squares fit and is taken as 0, and
+#: so is a slope whose rise over the points' sigma range, |b| (max sigma - min sigma), is below it
+#: (an exactly flat locus fits to b = +-1e-16 depending on the BLAS: the branch must not)
 C_ROUNDOFF = 1e-9
 
 
@@ -330,6 +332,8 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
     b, c = float(b), float(c)
     if -C_ROUNDOFF * tau.max() <= c < 0:  # round-off of an exactly cohesionless locus
         c = 0.0
+    if abs(b) * np.ptp(sig) <= C_ROUNDOFF * tau.max():  # round-off of an exactly flat locus
+        b = 0.0
     phi = _check_locus(c, b)
     if above_tolerance is None:
         above_tolerance = _prediction_margin(sig, tau, c, b, sp)

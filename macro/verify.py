@@ -10,14 +10,17 @@ time for
 and the assembly timing of the tangent matrix, vectorised einsum against
 scikit-fem's generic BilinearForm, measured in the same process (same matrix,
 checked to agree). With ``--out DIR`` the rows are also written to
-``DIR/macro_verification.json``. Wall times depend on the machine and its load.
+``DIR/macro_verification.json``. Wall times depend on the machine and its load. Exit statuses:
+``docs/cli.md``.
 """
 from __future__ import annotations
 
-import argparse
+import sys
 import time
 
 import numpy as np
+
+from micro.cli import CommandParser, run, writable_folder
 
 from .assembly import Kinematics, stiffness_bilinear_form, vector_p2_basis
 from .footing import strip_footing
@@ -139,9 +142,10 @@ def assembly_table(quick: bool):
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(prog="python -m macro.verify", description=__doc__.splitlines()[0])
+    ap = CommandParser("python -m macro.verify", __doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="coarse meshes only")
-    ap.add_argument("--out", default=None, help="folder for macro_verification.json")
+    ap.add_argument("--out", type=writable_folder, default=None,
+                    help="folder for macro_verification.json (default: none, print the tables only)")
     args = ap.parse_args(argv)
     results = {}
     sections = [("1. Homogeneous simple shear vs Davis (periodic layer, sigma = 50 Pa, c = 10 Pa, E = 1e4 Pa, "
@@ -164,4 +168,4 @@ def main(argv=None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run(main, "python -m macro.verify"))

@@ -10,7 +10,8 @@ e = 0.5) scaled by 1e-6 (kappa_s ~ 1e4 at 3 kPa); shear rate from I = 1e-3 at 3 
 ``lammps`` (linear spring-dashpot + Coulomb friction + rotation: LAMMPS gran/hooke/history
 physics), ``all`` (full + rolling + gravity) or a comma list of effect names switched on.
 Prints particle-steps per second, contacts per particle, first-call (compile or cache load)
-time, and as the last line a JSON object.
+time, and as the last line a JSON object. Options are checked before any work (``--help``;
+exit statuses in ``docs/cli.md``).
 """
 
 from __future__ import annotations
@@ -27,8 +28,10 @@ import sys
 import tempfile
 import time
 
+import numba
 import numpy as np
 
+from micro.cli import CommandParser, integer, real, run
 from micro.contact import ContactModel, RollingParameters, table1_preset
 from micro.dem.engine import Engine
 from micro.dem.packing import random_packing
@@ -47,14 +50,17 @@ STRESS = 3e3  # Pa
 
 
 def parse_effects(text: str) -> Effects:
+    """An argparse ``type`` for ``--effects``: a preset name or a comma list of effect names."""
     if text in PRESETS:
         return PRESETS[text]
     names = {n.strip() for n in text.split(",") if n.strip()}
     fields = {f.name for f in dataclasses.fields(Effects)}
     unknown = names - fields
-    if unknown:
-        raise SystemExit(f"--effects: unknown effect(s) {sorted(unknown)}; choose from "
-                         f"{sorted(fields)} or a preset {sorted(PRESETS)}")
+    if unknown or not names:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed: must be a preset of {', '.join(sorted(PRESETS))} or a "
+            f"comma list of effects of {','.join(sorted(fields))}"
+            + (f" (unknown: {', '.join(sorted(unknown))})" if unknown else ""))
     return Effects(**{f: f in names for f in fields})
 
 
@@ -167,19 +173,28 @@ def effect_table(particles, box, steps, threads, warmup, repeat) -> str:
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m micro.bench", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--particles", type=int, default=2000)
-    parser.add_argument("--steps", type=int, default=2000)
-    parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--effects", default="full")
-    parser.add_argument("--phi", type=float, default=0.84)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--warmup", type=int, default=200)
-    parser.add_argument("--repeat", type=int, default=3, help="timed repetitions (best "
-                        "reported, median too)")
+    parser = CommandParser("python -m micro.bench", __doc__)
+    parser.add_argument("--particles", type=integer(16, 10**6), default=2000,
+                        help="discs in the periodic cell, >= 16 (4 x 4)")
+    parser.add_argument("--steps", type=integer(1), default=2000,
+                        help="time steps per timed repetition")
+    parser.add_argument("--threads", type=integer(1, numba.config.NUMBA_NUM_THREADS), default=1,
+                        help="kernel threads, at most numba's thread count "
+                             f"({numba.config.NUMBA_NUM_THREADS} here)")
+    parser.add_argument("--effects", type=parse_effects, default="full",
+                        help=f"effects switched on: a preset of {', '.join(PRESETS)} or a comma "
+                             "list of effect names (default: full)")
+    parser.add_argument("--phi", type=real(0, 0.95, low_open=True), default=0.84,
+                        help="area fraction of the packing [-]")
+    parser.add_argument("--seed", type=integer(0), default=0,
+                        help="packing seed (default: 0)")
+    parser.add_argument("--warmup", type=integer(0), default=200,
+                        help="untimed steps before the timing")
+    parser.add_argument("--repeat", type=integer(1, 1000), default=3,
+                        help="timed repetitions (best reported, median too)")
     parser.add_argument("--lammps", action="store_true", help="also time LAMMPS, same packing")
-    parser.add_argument("--effect-table", action="store_true")
+    parser.add_argument("--effect-table", action="store_true",
+                        help="also time every effect switched off in turn (a Markdown table)")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     particles, box = random_packing(args.particles, args.phi, seed=args.seed)
@@ -187,7 +202,7 @@ def main(argv=None):
           f"{box.length[1]:.3e} m ({time.perf_counter() - t0:.1f} s)")
     if args.effect_table:
         print(effect_table(particles, box, args.steps, args.threads, args.warmup, args.repeat))
-    scene = make_scene(particles, box, parse_effects(args.effects))
+    scene = make_scene(particles, box, args.effects)
     r = measure(scene, args.steps, args.threads, args.warmup, args.repeat)
     r.pop("engine")
     print(f"effects: {r['effects']}  dt = {r['dt']:.3e} s  threads = {r['threads']}")
@@ -210,4 +225,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run(main, "python -m micro.bench"))

@@ -13,14 +13,34 @@ import math
 import numpy as np
 
 
-class ParameterError(ValueError):
-    """A parameter outside its allowed range. Subclass of ValueError."""
+class InputError(ValueError):
+    """An input that a user gave (a parameter, an option, a data file) and that cannot be used;
+    the message says which input, its value and what is allowed. Every command-line tool of the
+    project prints it as one line and exits with status 2 (:mod:`micro.cli`). Subclass of
+    ValueError."""
+
+
+def plain_repr(value) -> str:
+    """``repr`` of ``value`` with numpy scalars shown as Python numbers (``3000.0``, not
+    ``np.float64(3000.0)``), also inside tuples and lists."""
+    if isinstance(value, np.generic):
+        return repr(value.item())
+    if isinstance(value, tuple):
+        inner = ", ".join(plain_repr(item) for item in value)
+        return f"({inner},)" if len(value) == 1 else f"({inner})"
+    if isinstance(value, list):
+        return "[" + ", ".join(plain_repr(item) for item in value) + "]"
+    return repr(value)
+
+
+class ParameterError(InputError):
+    """A parameter outside its allowed range. Subclass of :class:`InputError`."""
 
     def __init__(self, name: str, value, allowed: str):
         self.name = name
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{name} = {value!r} is not allowed: {name} must be {allowed}")
+        super().__init__(f"{name} = {plain_repr(value)} is not allowed: {name} must be {allowed}")
 
 
 def finite(name: str, value) -> float:

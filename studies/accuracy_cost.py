@@ -1,6 +1,7 @@
 """Study: what accuracy costs in time (issue 7).
 
 ``python -m studies.accuracy_cost [--quick] [--out DIR] [--scheduler ADDRESS] [--only SECTIONS]``
+(options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 
 Six sweeps, each changing one setting around a base point and measuring one quantity against
 the sweep's most accurate run (its reference row, error 0):
@@ -86,6 +87,7 @@ the sections (``time_step, particles, inertial, stiffness, coarse_graining, fem_
 
 from __future__ import annotations
 
+import argparse
 import copy
 import json
 import math
@@ -98,6 +100,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
+from micro.cli import input_file, one_line, run
+from micro.validation import InputError
 from studies.common import (add_executor_options, executor_for, headline, output_folder, parser,
                             write_json)
 
@@ -651,31 +655,70 @@ def _strip_snapshots(result):
     return out
 
 
-def main(argv=None):
-    arguments = parser(__doc__.splitlines()[0], "results/accuracy_cost")
+def section_list(text: str) -> set[str]:
+    """An argparse ``type``: a comma list of :data:`SECTIONS` (at least one)."""
+    names = {name.strip() for name in text.split(",") if name.strip()}
+    unknown = sorted(names - set(SECTIONS))
+    if unknown or not names:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed: must be a comma list of sections of "
+            f"{','.join(SECTIONS)}" + (f" (unknown: {', '.join(unknown)})" if unknown else ""))
+    return names
+
+
+def load_saved(path) -> dict:
+    """The payload of a saved ``accuracy_cost.json`` (``--from-json``); an InputError naming the
+    file if it cannot be read or is not such a payload."""
+    try:
+        saved = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f"--from-json {path}: cannot be read ({one_line(error)})") from None
+    except json.JSONDecodeError as error:
+        raise InputError(f"--from-json {path}: not valid JSON (line {error.lineno}, column "
+                         f"{error.colno}: {error.msg})") from None
+    keys = ("mode", "model", "sigma", "executor", "wall_seconds", "sweeps")
+    missing = [key for key in keys if not isinstance(saved, dict) or key not in saved]
+    if missing or not isinstance(saved["sweeps"], dict) or not all(
+            isinstance(rows, list) and rows for rows in saved["sweeps"].values()):
+        raise InputError(f"--from-json {path}: not an accuracy_cost.json of this study ("
+                         + (f"missing: {', '.join(missing)})" if missing else
+                            "its sweeps must map each sweep name to a list of rows)"))
+    for rows in saved["sweeps"].values():   # JSON wrote the reference width as "inf"
+        for row in rows:
+            if isinstance(row, dict) and row.get("value") == "inf":
+                row["value"] = math.inf
+    return saved
+
+
+def _arguments(argv):
+    arguments = parser("python -m studies.accuracy_cost", __doc__.splitlines()[0],
+                       "results/accuracy_cost")
     add_executor_options(arguments)
-    arguments.add_argument("--only", default=None,
-                           help="comma list of sections to run (default all: "
-                                + ",".join(SECTIONS) + ")")
+    arguments.add_argument("--only", type=section_list, default=None,
+                           help="comma list of sections to run, of " + ",".join(SECTIONS)
+                                + " (default: all)")
     arguments.add_argument("--cost", choices=sorted(COSTS), default="wall",
-                           help="cost axis of the figure and the recommendation (default wall; "
-                                "cpu on a shared machine)")
-    arguments.add_argument("--from-json", default=None,
-                           help="only redraw accuracy_cost.md and .png from this saved JSON")
+                           help="cost axis of the figure and the recommendation: wall or CPU "
+                                "time [s] (default: wall; cpu on a shared machine)")
+    arguments.add_argument("--from-json", type=input_file, default=None,
+                           help="only redraw accuracy_cost.md and .png from this saved "
+                                "accuracy_cost.json (default: none, run the study)")
     options = arguments.parse_args(argv)
-    if options.from_json:
-        text = rerender(options.from_json, output_folder(options.out), COSTS[options.cost])
+    if options.from_json is not None and options.only is not None:
+        arguments.error("arguments --from-json and --only are exclusive (a redraw shows the "
+                        "sections of the saved file)")
+    return options
+
+
+def main(argv=None):
+    options = _arguments(argv)
+    if options.from_json is not None:
+        saved = load_saved(options.from_json)
+        text, _ = render(saved, output_folder(options.out), COSTS[options.cost])
         print(text)
-        return {"rerendered": options.from_json}
+        return {"rerendered": str(options.from_json)}
     mode = "quick" if options.quick else "full"
-    only = None
-    if options.only:
-        only = {name.strip() for name in options.only.split(",") if name.strip()}
-        unknown = only - set(SECTIONS)
-        if unknown:
-            arguments.error(f"--only: unknown section(s) {sorted(unknown)}; choose from "
-                            f"{','.join(SECTIONS)}")
-    out = output_folder(options.out)
+    only = options.only
     start = time.perf_counter()
     tasks, layout = plan(mode, only)
     fem_params = [{"ny": ny} for ny in FEM_NY[mode]] if only is None or "fem_mesh" in only \
@@ -731,6 +774,7 @@ def main(argv=None):
              "sweeps": rows_by_sweep, "infos": infos,
              "runs": [_strip_snapshots(r) for r in dem], "fem_runs": fem,
              "coarse_graining": cg_info, "sections": sorted(only) if only else list(SECTIONS)}
+    out = output_folder(options.out)   # only now: nothing is written if a run fails
     text, picks = render(saved, out, COSTS[options.cost])
     write_json(out / "accuracy_cost.json", saved)
     print(text)
@@ -758,13 +802,9 @@ def render(saved: dict, out, cost="wall_seconds") -> tuple[str, dict]:
 
 def rerender(path, out, cost="wall_seconds") -> str:
     """Redraw the Markdown and the figure of a saved accuracy_cost.json (e.g. in CPU time)."""
-    saved = json.loads(Path(path).read_text())
-    for rows in saved["sweeps"].values():   # JSON wrote the reference width as "inf"
-        for row in rows:
-            if row.get("value") == "inf":
-                row["value"] = math.inf
-    text, _ = render(saved, out, cost)
+    text, _ = render(load_saved(path), out, cost)
     return text
 
+
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(run(main, "python -m studies.accuracy_cost"))

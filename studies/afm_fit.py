@@ -1,6 +1,7 @@
 """Study: fit AFM pull-off data to the adhesion parameters f0 and kc of the Luding law.
 
 ``python -m studies.afm_fit [--data FILE.csv] [--k1 K1 --k2 K2] [--out DIR]``
+(options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 
 Defaults: the shipped synthetic TiO2-like sample (:mod:`micro.afm.sample`) with the Table 1
 stiffnesses k1 = 1e8, k2 = 2e8 N/m. Writes ``afm_fit.png`` (data with error bars, the fitted
@@ -20,6 +21,7 @@ import numpy as np
 
 from micro.afm import PullOffData, fit_pull_off, load_sample, read_pull_off_csv
 from micro.afm.sample import TRUTH, sample_path
+from micro.cli import input_file, real, run
 from micro.contact import maximal_attraction
 from studies.common import headline, output_folder, parser, write_json
 
@@ -84,28 +86,59 @@ def plot(fit, path, title):
     plt.close(figure)
 
 
-def main(argv=None):
-    arguments = parser(__doc__.splitlines()[0], "results/afm_fit")
-    arguments.add_argument("--data", help="CSV file (default: the shipped synthetic sample)")
-    arguments.add_argument("--k1", type=float, default=1e8, help="loading stiffness [N/m]")
-    arguments.add_argument("--k2", type=float, default=2e8, help="un/reloading stiffness [N/m]")
-    arguments.add_argument("--phi-f", type=float, default=None,
-                           help="plasticity depth: fit the full non-linear model")
-    arguments.add_argument("--a12", type=float, default=None, help="2 a1 a2/(a1+a2) [m]")
+def add_afm_options(arguments, data_option: str) -> None:
+    """The AFM data file (option ``data_option``) and the assumed k1, k2 of the fit."""
+    arguments.add_argument(data_option, type=input_file, default=None,
+                           help="pull-off CSV file with units in the header, see docs/afm.md "
+                                "(default: the shipped synthetic TiO2 sample)")
+    arguments.add_argument("--k1", type=real(0, 1e12, low_open=True, unit="N/m"), default=1e8,
+                           help="loading stiffness k1 [N/m] (default: %(default)g, Table 1)")
+    arguments.add_argument("--k2", type=real(0, 1e12, low_open=True, unit="N/m"), default=2e8,
+                           help="un/reloading stiffness k2 [N/m], > k1 "
+                                "(default: %(default)g, Table 1)")
+
+
+def check_afm_options(arguments, options) -> None:
+    """Cross-option check of :func:`add_afm_options` (one-line argparse error)."""
+    if not options.k2 > options.k1:
+        arguments.error(f"argument --k2: {options.k2:g} is not allowed: must be > --k1 = "
+                        f"{options.k1:g} N/m (load-dependent adhesion needs k2 > k1)")
+
+
+def _arguments(argv):
+    arguments = parser("python -m studies.afm_fit", __doc__.splitlines()[0], "results/afm_fit")
+    add_afm_options(arguments, "--data")
+    arguments.add_argument("--phi-f", type=real(0, 1, low_open=True), default=None,
+                           help="plasticity depth phi_f [-]: fit the full non-linear model "
+                                "(needs --a12; default: none, the linear Tomas model)")
+    arguments.add_argument("--a12", type=real(0, 1e-3, low_open=True, unit="m"), default=None,
+                           help="reduced radius 2 a1 a2/(a1+a2) [m] of the non-linear model "
+                                "(default: none; only with --phi-f)")
     arguments.add_argument("--ignore-sigma", action="store_true",
                            help="ignore the uncertainty columns (estimate the noise model)")
-    arguments.add_argument("--sigma", type=float, default=3e3,
-                           help="reference normal stress for the Bond number [Pa]")
-    arguments.add_argument("--diameter", type=float, default=3e-6, help="particle size [m]")
+    arguments.add_argument("--sigma", type=real(0, 1e9, low_open=True, unit="Pa"), default=3e3,
+                           help="reference normal stress for the Bond number [Pa] "
+                                "(default: %(default)g)")
+    arguments.add_argument("--diameter", type=real(0, 1e-2, low_open=True, unit="m"),
+                           default=3e-6, help="particle diameter d [m], also the thickness "
+                                              "L_z (default: %(default)g)")
     options = arguments.parse_args(argv)
-    out = output_folder(options.out)
+    check_afm_options(arguments, options)
+    if (options.phi_f is None) != (options.a12 is None):
+        arguments.error("arguments --phi-f and --a12: give both (the non-linear model) or "
+                        "neither (the linear model)")
+    return options
 
+
+def main(argv=None):
+    options = _arguments(argv)
     data = load_sample() if options.data is None else read_pull_off_csv(options.data)
-    source = str(sample_path()) if options.data is None else options.data
+    source = str(sample_path()) if options.data is None else str(options.data)
     if options.ignore_sigma:
         data = PullOffData(data.preload, data.pull_off)
     fit = fit_pull_off(data, None, options.k1, options.k2, phi_f=options.phi_f, a12=options.a12,
                        bootstrap_replicates=500 if options.quick else 2000)
+    out = output_folder(options.out)   # only now: the data were read and the fit worked
     result = {"source": source, "fit": fit.to_dict(),
               "bond": bond_number(fit, options.sigma, options.diameter, options.diameter)}
     if options.data is None:
@@ -137,4 +170,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(run(main, "python -m studies.afm_fit"))

@@ -2,7 +2,8 @@
 
 ``python -m studies.calibration [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS]
 [--budget N] [--target-phi DEG] [--target-cohesion PA] [--kc N/M] [--mu-start MU]
-[--tolerance Z] [--seed S] [--fresh]``
+[--tolerance Z] [--seed S] [--fresh]`` (options, ranges and exit statuses: ``--help`` and
+``docs/cli.md``)
 
 The inverse of the micro -> macro chain (issue 7, item 6): given a target yield locus at the
 consolidation stress sigma_pre = 3 kPa (default: the experimental TiO2 locus of the original
@@ -98,6 +99,7 @@ from scipy import stats
 from scipy.optimize import lsq_linear
 
 from homogenize.yield_locus import YieldLocus, evaluate, save_json
+from micro.cli import integer, real, run
 from micro.contact import LudingParameters
 from micro.contact.presets import TABLE1, with_friction
 from micro.dem.engine import SimulationDiverged
@@ -599,42 +601,37 @@ def _markdown(payload) -> str:
 
 
 def _arguments(argv):
-    arguments = parser(__doc__.splitlines()[0], "results/calibration")
-    arguments.add_argument("--target-phi", type=float, default=EXPERIMENT["phi"],
-                           help="target phi_lin [deg] (default: TiO2, %(default)s)")
-    arguments.add_argument("--target-cohesion", type=float, default=EXPERIMENT["cohesion"],
-                           help="target cohesion [Pa] (default: TiO2, %(default)s)")
-    arguments.add_argument("--kc", type=float, default=KC_TABLE1,
-                           help="fixed cohesive stiffness [N/m], e.g. an AFM fit's "
+    arguments = parser("python -m studies.calibration", __doc__.splitlines()[0],
+                       "results/calibration")
+    arguments.add_argument("--target-phi", type=real(0, 90, low_open=True, high_open=True,
+                                                     unit="deg"),
+                           default=EXPERIMENT["phi"],
+                           help="target phi_lin [deg] (default: TiO2, %(default)g)")
+    arguments.add_argument("--target-cohesion", type=real(0, 1e7, unit="Pa"),
+                           default=EXPERIMENT["cohesion"],
+                           help="target cohesion [Pa] (default: TiO2, %(default)g)")
+    arguments.add_argument("--kc", type=real(0, 1e12, unit="N/m"), default=KC_TABLE1,
+                           help="fixed cohesive stiffness kc [N/m], e.g. an AFM fit's "
                                 "(default: Table 1, %(default)g)")
-    arguments.add_argument("--mu-start", type=float, default=0.5,
-                           help="friction guess of the first evaluation (default: %(default)s)")
-    arguments.add_argument("--budget", type=int, default=None,
-                           help="most yield loci (default: 8, quick 4)")
-    arguments.add_argument("--tolerance", type=float, default=1.0,
+    arguments.add_argument("--mu-start", type=real(*BOUNDS[1]), default=0.5,
+                           help="Coulomb friction mu [-] of the first evaluation, within the "
+                                "search bounds (default: %(default)g)")
+    arguments.add_argument("--budget", type=integer(1, 100), default=None,
+                           help="most yield loci (default: 8; quick 4)")
+    arguments.add_argument("--tolerance", type=real(0, 100, low_open=True), default=1.0,
                            help="stop at this distance [DEM 95 %% intervals] (default: 1)")
-    arguments.add_argument("--seed", type=int, default=1, help="packing seed (all loci)")
+    arguments.add_argument("--seed", type=integer(0), default=1,
+                           help="packing seed (all loci)")
     arguments.add_argument("--fresh", action="store_true",
                            help="delete the stored loci in OUT/runs first")
     add_executor_options(arguments)
-    options = arguments.parse_args(argv)
-    if not 0.0 < options.target_phi < 90.0:
-        raise ParameterError("--target-phi", options.target_phi, "0 < phi < 90 deg")
-    if not options.target_cohesion >= 0.0:
-        raise ParameterError("--target-cohesion", options.target_cohesion, ">= 0 Pa")
-    if not options.kc >= 0.0:
-        raise ParameterError("--kc", options.kc, ">= 0 N/m")
-    if not options.tolerance > 0.0:
-        raise ParameterError("--tolerance", options.tolerance, "> 0")
-    return options
+    return arguments.parse_args(argv)
 
 
 def main(argv=None):
     options = _arguments(argv)
     mode = MODES["quick" if options.quick else "default"]
     budget = mode.budget if options.budget is None else options.budget
-    if budget < 1:
-        raise ParameterError("--budget", budget, ">= 1 evaluation")
     out = output_folder(options.out)
     if options.fresh and (out / "runs").exists():
         shutil.rmtree(out / "runs")
@@ -752,4 +749,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(run(main, "python -m studies.calibration"))

@@ -1,6 +1,7 @@
 """Study: macroscopic cohesion against the maximal microscopic attraction |f_min|.
 
 ``python -m studies.cohesion_vs_adhesion [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS]``
+(options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 
 The original study's key finding: the macroscopic cohesion tau_c follows the maximal
 microscopic attraction f_min. Here kc (0 ... 8e8 N/m at k1 = 1e8, k2 = 2e8 N/m) and f0
@@ -40,6 +41,7 @@ import numpy as np
 from scipy import stats
 
 from homogenize.yield_locus import evaluate
+from micro.cli import integer, run
 from micro.contact import ContactModel, FrictionParameters, LudingParameters
 from micro.dem.vtk import export
 from micro.scenes.periodic_shear import periodic_shear_cell
@@ -64,11 +66,12 @@ def model_for(kc, f0):
 
 
 def main(argv=None):
-    arguments = parser(__doc__.splitlines()[0], "results/cohesion_vs_adhesion")
-    arguments.add_argument("--seed", type=int, default=1)
+    arguments = parser("python -m studies.cohesion_vs_adhesion", __doc__.splitlines()[0],
+                       "results/cohesion_vs_adhesion")
+    arguments.add_argument("--seed", type=integer(0), default=1,
+                           help="packing seed (every law)")
     add_executor_options(arguments)
     options = arguments.parse_args(argv)
-    out = output_folder(options.out)
     particles = 100 if options.quick else 200
     inertial = 1e-2 if options.quick else 1e-3
     start = time.perf_counter()
@@ -105,6 +108,7 @@ def main(argv=None):
                          "shear_points": test.shear_points, "preshear": test.preshear})
             print(f"kc = {kc:.1e} N/m, f0 = {f0:.1e} N: |f_min| = {f_min:.3g} N, "
                   f"tau_c = {locus.cohesion:.0f} Pa (Rumpf {rumpf:.0f} Pa)")
+    out = output_folder(options.out)   # only now: nothing is written if a run fails
     f_min = np.array([r["f_min"] for r in rows])
     cohesion = np.array([r["cohesion"] for r in rows])
     fit = stats.linregress(f_min, cohesion)
@@ -152,4 +156,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(run(main, "python -m studies.cohesion_vs_adhesion"))

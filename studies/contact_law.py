@@ -1,6 +1,6 @@
 """Study: the force-overlap diagram of the contact law (Figure 1 of the original study).
 
-``python -m studies.contact_law [--out DIR]``
+``python -m studies.contact_law [--quick] [--out DIR]`` (exit statuses: ``docs/cli.md``)
 
 For each Table 1 preset (and, for illustration, the k2(delta_max) variant with a plastic flow
 limit) one contact is driven through a loading-unloading-reloading cycle that visits every
@@ -18,6 +18,7 @@ import h5py
 import matplotlib.pyplot as plt
 import numpy as np
 
+from micro.cli import run
 from micro.contact import (BRANCH_NAMES, LudingParameters, force_free_overlap,
                            maximal_attraction, minimum_overlap, normal_force_path, table1_preset)
 from studies.common import headline, output_folder, parser, write_json
@@ -47,7 +48,8 @@ def cases():
 
 
 def main(argv=None):
-    options = parser(__doc__.splitlines()[0], "results/contact_law").parse_args(argv)
+    options = parser("python -m studies.contact_law", __doc__.splitlines()[0],
+                     "results/contact_law").parse_args(argv)
     out = output_folder(options.out)
     points = 100 if options.quick else 400
     figure, axes = plt.subplots(2, 2, figsize=(10, 7.5), constrained_layout=True)
@@ -105,4 +107,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(run(main, "python -m studies.contact_law"))

@@ -1,6 +1,7 @@
 """Study: what each DEM effect costs in the Jenike cell, and which effects matter (issue 7).
 
-``python -m studies.effect_cost [--quick] [--out DIR] [--steps S] [--repeat R]``
+``python -m studies.effect_cost [--quick] [--out DIR] [--particles N] [--steps S] [--repeat R]``
+(options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 
 The default TiO2 scene: the 2D Jenike cell (:func:`micro.scenes.jenike.jenike_cell`; 1,000
 discs, quick 200; d = 3 +- 0.5 um, rho = 4000 kg/m^3, Table 1 law kc = 8e8 N/m with f0 = 5 nN,
@@ -35,6 +36,7 @@ import time
 
 import numpy as np
 
+from micro.cli import integer, run
 from micro.contact import ContactModel, RollingParameters, table1_preset
 from micro.dem.engine import Engine
 from micro.dem.scene import Effects, Particles
@@ -46,6 +48,9 @@ DEFAULT = Effects()
 FIELDS = [f.name for f in dataclasses.fields(Effects)]
 #: effects whose switch removes state arrays (own kernel variant); the others zero coefficients
 STATEFUL = {"gravity", "plasticity", "friction", "rolling", "rotation"}
+#: the fewest discs :func:`micro.scenes.jenike.jenike_cell` accepts at area fraction 0.82 (each
+#: ring at least 3 mean diameters high)
+MIN_PARTICLES = 101
 
 
 def model() -> ContactModel:
@@ -108,17 +113,23 @@ def measure(engines: dict, steps: int, repeat: int) -> tuple[dict, dict]:
 
 
 def main(argv=None):
-    arguments = parser(__doc__.splitlines()[0], "results/effect_cost")
-    arguments.add_argument("--particles", type=int, default=None)
-    arguments.add_argument("--steps", type=int, default=None, help="steps per timing")
-    arguments.add_argument("--repeat", type=int, default=None, help="timings per variant")
-    arguments.add_argument("--seed", type=int, default=3)
+    arguments = parser("python -m studies.effect_cost", __doc__.splitlines()[0],
+                       "results/effect_cost")
+    arguments.add_argument("--particles", type=integer(MIN_PARTICLES, 20000), default=None,
+                           help=f"discs in the Jenike cell, >= {MIN_PARTICLES} (rings at least "
+                                "3 d high) (default: 1000; quick 200)")
+    arguments.add_argument("--steps", type=integer(1), default=None,
+                           help="steps per timing (default: 5000; quick 2000)")
+    arguments.add_argument("--repeat", type=integer(1, 1000), default=None,
+                           help="timings per variant, the best is reported (default: 5; "
+                                "quick 3)")
+    arguments.add_argument("--seed", type=integer(0), default=3,
+                           help="packing seed")
     options = arguments.parse_args(argv)
-    out = output_folder(options.out)
     quick = options.quick
-    particles = options.particles or (200 if quick else 1000)
-    steps = options.steps or (2000 if quick else 5000)
-    repeat = options.repeat or (3 if quick else 5)
+    particles = options.particles if options.particles is not None else (200 if quick else 1000)
+    steps = options.steps if options.steps is not None else (2000 if quick else 5000)
+    repeat = options.repeat if options.repeat is not None else (3 if quick else 5)
     start = time.perf_counter()
     scene, geometry = jenike_cell(particles, model=model(), sigma=SIGMA, area_fraction=0.82,
                                   seed=options.seed, inertial=1e-3)
@@ -169,6 +180,7 @@ def main(argv=None):
     groups["stiffness_factor"] = geometry.scaling.stiffness_factor
     elapsed = time.perf_counter() - start
     table = markdown(rows, groups, audit["warnings"], particles, steps, repeat, reading)
+    out = output_folder(options.out)   # only now: nothing is written if a run fails
     (out / "effect_cost.md").write_text(table + "\n")
     write_json(out / "effect_cost.json", {
         "rows": rows, "audit": groups, "audit_warnings": audit["warnings"],
@@ -220,4 +232,4 @@ def markdown(rows, groups, warnings, particles, steps, repeat, reading) -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(run(main, "python -m studies.effect_cost"))

@@ -1,6 +1,6 @@
 """Study: coarse-grained fields of a sheared Jenike cell, and what the width costs.
 
-``python -m studies.fields [--quick] [--out DIR]``
+``python -m studies.fields [--quick] [--out DIR] [--seed S]`` (exit statuses: ``docs/cli.md``)
 
 A 2D Jenike cell (:mod:`micro.scenes.jenike`; Table 1 law kc = 8e8 N/m with f0 = 5 nN, scaled
 to kappa_s = 1e3, I = 1e-3 over a 10 d shear zone) is consolidated at 3 kPa and sheared; over
@@ -26,6 +26,7 @@ from homogenize.coarse_grain import Gaussian, Grid, coarse_grain
 from homogenize.fabric import anisotropy
 from homogenize.field_io import write_hdf5, write_vtk
 from homogenize.snapshot import Snapshot
+from micro.cli import integer, run
 from micro.contact import table1_preset
 from micro.dem.arrays import contact_arrays
 from micro.dem.engine import Engine
@@ -94,10 +95,10 @@ def plot_maps(fields, geometry, path):
 
 
 def main(argv=None):
-    arguments = parser(__doc__.splitlines()[0], "results/fields")
-    arguments.add_argument("--seed", type=int, default=3)
+    arguments = parser("python -m studies.fields", __doc__.splitlines()[0], "results/fields")
+    arguments.add_argument("--seed", type=integer(0), default=3,
+                           help="packing seed")
     options = arguments.parse_args(argv)
-    out = output_folder(options.out)
     particles = 300 if options.quick else 1000
     start = time.perf_counter()
     engine, geometry, frames = sheared_snapshots(particles, options.seed,
@@ -116,6 +117,7 @@ def main(argv=None):
             fields, geometry), "seconds": seconds})
         if factor == 0.5:
             chosen = fields
+    out = output_folder(options.out)   # only now: nothing is written if a run fails
     write_vtk(chosen, out / "fields.vti")
     write_hdf5(chosen, out / "fields.h5")
     plot_maps(chosen, geometry, out / "fields.png")
@@ -143,4 +145,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(run(main, "python -m studies.fields"))

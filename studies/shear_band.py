@@ -1,7 +1,8 @@
 """Study: the shear zone of the Jenike cell from the time-averaged velocity profile.
 
 ``python -m studies.shear_band [--quick] [--out DIR] [--particles N] [--travel T]
-[--window W] [--mu-prep M] [--seed S]``
+[--window W] [--inertial I] [--mu-prep M] [--seed S]`` (options, ranges and exit statuses:
+``--help`` and ``docs/cli.md``)
 
 The original study's Figure 3: where the shear zone forms and how high it is. A 2D Jenike cell
 (:mod:`micro.scenes.jenike`; Table 1 law kc = 8e8 N/m, f0 = 5 nN, mu = 0.5, kappa_s = 1e3) is
@@ -60,12 +61,13 @@ import numpy as np
 from scipy.special import erfinv
 
 from homogenize.shear_band import excess_rotation_profile, porosity_profile, shear_distortion
+from micro.cli import real, run
 from micro.dem.engine import Engine
-from micro.validation import in_range, positive
 from studies.common import headline, output_folder, parser, write_json
-from studies.shear_porosity import (SIGMA, build_cell, cell_porosity, consolidation_scene,
-                                    escaped, fit_band, interior_porosity, settle,
-                                    shear_with_window, velocity_bins, with_fresh_history)
+from studies.shear_porosity import (SIGMA, add_cell_options, build_cell, cell_porosity,
+                                    consolidation_scene, escaped, fit_band, interior_porosity,
+                                    settle, shear_with_window, velocity_bins,
+                                    with_fresh_history)
 
 PRESET = "cohesive_kc8e8"
 FRACTION = 0.9                   # h_sz carries this fraction of the velocity jump
@@ -153,29 +155,26 @@ def plot(analysis, geometry, path):
 
 
 def main(argv=None):
-    arguments = parser(__doc__.splitlines()[0], "results/shear_band")
-    arguments.add_argument("--particles", type=int, default=None,
-                           help="discs in the cell (default 1000, quick 400)")
-    arguments.add_argument("--travel", type=float, default=None,
-                           help="shear displacement in mean diameters (default 5, quick 2.5)")
-    arguments.add_argument("--window", type=float, default=None,
-                           help="travel over which the motion is averaged, in d "
-                                "(default 2, quick 1.25)")
-    arguments.add_argument("--inertial", type=float, default=None,
-                           help="inertial number (default 1e-3, quick 2e-3)")
-    arguments.add_argument("--mu-prep", type=float, default=0.1,
-                           help="preparation friction coefficient (default %(default)s)")
-    arguments.add_argument("--seed", type=int, default=1)
+    arguments = parser("python -m studies.shear_band", __doc__.splitlines()[0],
+                       "results/shear_band")
+    add_cell_options(arguments, particles="1000; quick 400", travel="5; quick 2.5")
+    arguments.add_argument("--window", type=real(0, 100, low_open=True, unit="d"), default=None,
+                           help="travel at the end of the shear over which the motion is "
+                                "averaged, in mean diameters d [-], <= --travel (default: 2; "
+                                "quick 1.25)")
+    arguments.add_argument("--mu-prep", type=real(0, 1), default=0.1,
+                           help="Coulomb friction mu [-] of the preparation law "
+                                "(default: %(default)g)")
     options = arguments.parse_args(argv)
     quick = options.quick
-    particles = options.particles or (400 if quick else 1000)
-    travel = positive("--travel", options.travel or (2.5 if quick else 5.0))
-    window = in_range("--window", options.window or (1.25 if quick else 2.0), 0.0, travel,
-                      low_open=True)
-    inertial = in_range("--inertial", options.inertial or (2e-3 if quick else 1e-3), 0.0, 1e-2,
-                        low_open=True)
-    mu_prep = in_range("--mu-prep", options.mu_prep, 0.0, 1.0)
-    out = output_folder(options.out)
+    travel = options.travel if options.travel is not None else (2.5 if quick else 5.0)
+    window = options.window if options.window is not None else (1.25 if quick else 2.0)
+    if window > travel:
+        arguments.error(f"argument --window: {window:g} is not allowed: must be <= --travel = "
+                        f"{travel:g} d (the window is the end of the travel)")
+    particles = options.particles if options.particles is not None else (400 if quick else 1000)
+    inertial = options.inertial if options.inertial is not None else (2e-3 if quick else 1e-3)
+    mu_prep = options.mu_prep
     start = time.perf_counter()
     engine, geometry, reading = prepared(particles, options.seed, inertial, mu_prep)
     d = geometry.diameter
@@ -187,6 +186,7 @@ def main(argv=None):
     total = float(record["shear_displacement"][-1] - reading.shear_displacement)
     analysis = analyse(geometry, motion, total)
     summary = analysis["summary"]
+    out = output_folder(options.out)   # only now: nothing is written if a run fails
     plot(analysis, geometry, out / "shear_band.png")
     with h5py.File(out / "shear_band.h5", "w") as handle:
         handle.attrs["units"] = "SI: m, m/s, rad/s, Pa; porosity [-]"
@@ -230,4 +230,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(run(main, "python -m studies.shear_band"))

@@ -1,7 +1,8 @@
 """Study: Jenike-cell shear of packings at three porosities (the original study's Figure 4).
 
 ``python -m studies.shear_porosity [--quick] [--out DIR] [--particles N] [--travel T]
-[--inertial I] [--presets NAME ...] [--seed S]``
+[--inertial I] [--presets NAME ...] [--seed S]`` (options, ranges and exit statuses: ``--help``
+and ``docs/cli.md``)
 
 Three packings, 2D porosity eps = 0.16, 0.18, 0.20, are consolidated in the 2D Jenike cell
 (:mod:`micro.scenes.jenike`) under the lid stress sigma_N = 3 kPa and sheared at that lid stress
@@ -125,6 +126,8 @@ from matplotlib.collections import LineCollection, PatchCollection
 from matplotlib.patches import Circle
 
 from homogenize.shear_band import ShearBand, fit_shear_band, porosity_profile, velocity_profile
+from micro.cli import integer, real
+from micro.cli import run as run_command
 from micro.contact import table1_preset
 from micro.contact.presets import TABLE1
 from micro.dem.arrays import contact_arrays
@@ -157,6 +160,10 @@ WINDOW_SNAPSHOTS = 10
 STRESS_PARTS = ("peak then softening", "steady flow", "hardening")
 VOLUME_PARTS = ("with dilatancy", "at constant volume", "with compaction")
 BEHAVIOURS = tuple(f"{s} {v}" for s in STRESS_PARTS for v in VOLUME_PARTS)
+#: the fewest discs :func:`micro.scenes.jenike.jenike_cell` accepts at FILL_AREA_FRACTION (each
+#: ring at least 3 mean diameters high)
+MIN_PARTICLES = 91
+MAX_INERTIAL = 1e-2               # the largest inertial number of the options (quasi-static)
 
 
 # ---- cells and preparation ---------------------------------------------------------------
@@ -656,6 +663,24 @@ def markdown(results) -> str:
     return "\n".join(lines)
 
 
+def add_cell_options(arguments, *, particles: str, travel: str) -> None:
+    """The options of the Jenike-cell studies (this one and :mod:`studies.shear_band`):
+    ``--particles``, ``--travel``, ``--inertial`` and ``--seed``; ``particles`` and ``travel``
+    say their defaults (e.g. ``"600; quick 250"``)."""
+    arguments.add_argument("--particles", type=integer(MIN_PARTICLES, 20000), default=None,
+                           help=f"discs in the cell, >= {MIN_PARTICLES} (each ring at least 3 d "
+                                f"high) (default: {particles})")
+    arguments.add_argument("--travel", type=real(0, 100, low_open=True, unit="d"), default=None,
+                           help="shear displacement of the ring in mean diameters d [-] "
+                                f"(default: {travel})")
+    arguments.add_argument("--inertial", type=real(0, MAX_INERTIAL, low_open=True),
+                           default=None,
+                           help="inertial number I [-] of the shear, quasi-static "
+                                f"(<= {MAX_INERTIAL:g}) (default: 1e-3; quick 2e-3)")
+    arguments.add_argument("--seed", type=integer(0), default=1,
+                           help="packing seed")
+
+
 def _presets(names):
     for name in names:
         if name not in TABLE1:
@@ -666,25 +691,25 @@ def _presets(names):
 
 
 def main(argv=None):
-    arguments = parser(__doc__.splitlines()[0], "results/shear_porosity")
-    arguments.add_argument("--particles", type=int, default=None,
-                           help="discs per cell (default 600, quick 250)")
-    arguments.add_argument("--travel", type=float, default=None,
-                           help="shear displacement in mean diameters (default 4, quick 2)")
-    arguments.add_argument("--inertial", type=float, default=None,
-                           help="inertial number (default 1e-3, quick 2e-3)")
-    arguments.add_argument("--presets", nargs="+", default=None,
-                           help="Table 1 laws (default cohesive_kc8e8 hooke, quick kc8e8)")
-    arguments.add_argument("--seed", type=int, default=1)
+    arguments = parser("python -m studies.shear_porosity", __doc__.splitlines()[0],
+                       "results/shear_porosity")
+    add_cell_options(arguments, particles="600; quick 250", travel="4; quick 2")
+    arguments.add_argument("--presets", nargs="+", choices=sorted(TABLE1), default=None,
+                           metavar="PRESET",
+                           help="one to three different Table 1 laws, of "
+                                f"{', '.join(sorted(TABLE1))} (default: cohesive_kc8e8 hooke; "
+                                "quick cohesive_kc8e8)")
     options = arguments.parse_args(argv)
+    if options.presets is not None and (len(set(options.presets)) != len(options.presets)
+                                        or len(options.presets) > 3):
+        arguments.error(f"argument --presets: {' '.join(options.presets)} is not allowed: "
+                        "must be one to three different Table 1 names")
     quick = options.quick
-    particles = options.particles or (250 if quick else 600)
-    travel = positive("--travel", options.travel or (2.0 if quick else 4.0))
-    inertial = in_range("--inertial", options.inertial or (2e-3 if quick else 1e-3), 0.0, 1e-2,
-                        low_open=True)
+    particles = options.particles if options.particles is not None else (250 if quick else 600)
+    travel = options.travel if options.travel is not None else (2.0 if quick else 4.0)
+    inertial = options.inertial if options.inertial is not None else (2e-3 if quick else 1e-3)
     presets = _presets(options.presets or (["cohesive_kc8e8"] if quick
                                            else ["cohesive_kc8e8", "hooke"]))
-    out = output_folder(options.out)
     start = time.perf_counter()
     trials, chosen = prepare(particles, options.seed, inertial)
     prepare_seconds = time.perf_counter() - start
@@ -700,6 +725,7 @@ def main(argv=None):
                   f"{r['end']['sigma_split']:.0f} Pa, tau end {r['end']['tau']:.0f} Pa, eps_v end "
                   f"{100 * r['measures']['volumetric_strain_end']:+.1f} %: {r['behaviour']} "
                   f"({r['seconds']:.0f} s)", flush=True)
+    out = output_folder(options.out)   # only now: nothing is written if a run fails
     plot_stress(results, presets, out / "shear_porosity_tau.png")
     plot_volume(results, presets, out / "shear_porosity_volume.png")
     plot_network([r for r in results if r["preset"] == presets[0]],
@@ -738,4 +764,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(run_command(main, "python -m studies.shear_porosity"))

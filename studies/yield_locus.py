@@ -1,7 +1,8 @@
 """Study: yield loci of the three Table 1 contact laws (the original Figure 5 and Table 1).
 
 ``python -m studies.yield_locus [--quick] [--out DIR] [--particles N] [--inertial I]
-[--workers N] [--scheduler ADDRESS]``
+[--workers N] [--scheduler ADDRESS]`` (options, ranges and exit statuses: ``--help`` and
+``docs/cli.md``)
 
 For each preset (Hooke + constant adhesion; cohesive kc = 2e8; cohesive kc = 8e8 N/m, all with
 f0 = 5 nN, mu = 0.5) one yield locus at the consolidation stress sigma_pre = 3 kPa: a periodic
@@ -31,6 +32,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from homogenize.yield_locus import evaluate
+from micro.cli import integer, real, run
 from micro.contact import table1_preset
 from micro.contact.presets import DEFAULT_F0
 from micro.dem.vtk import export
@@ -124,17 +126,25 @@ def markdown(rows):
 
 
 def main(argv=None):
-    arguments = parser(__doc__.splitlines()[0], "results/yield_locus")
-    arguments.add_argument("--particles", type=int, default=None)
-    arguments.add_argument("--inertial", type=float, default=None)
-    arguments.add_argument("--seed", type=int, default=1)
-    arguments.add_argument("--above-tolerance", type=float, default=0.1,
-                           help="relative tolerance for a preshear point above the locus")
+    arguments = parser("python -m studies.yield_locus", __doc__.splitlines()[0],
+                       "results/yield_locus")
+    arguments.add_argument("--particles", type=integer(16, 20000), default=None,
+                           help="discs per periodic cell, >= 16 (4 x 4) (default: 200; "
+                                "quick 100)")
+    arguments.add_argument("--inertial", type=real(0, 1, low_open=True, high_open=True),
+                           default=None,
+                           help="inertial number I [-] of the shear (default: 1e-3; quick 1e-2)")
+    arguments.add_argument("--seed", type=integer(0), default=1,
+                           help="packing seed (every preset)")
+    arguments.add_argument("--above-tolerance", type=real(0, 1), default=0.1,
+                           help="how far a preshear point may lie above the fitted locus, as a "
+                                "fraction of tau_pre [-] (default: %(default)g)")
     add_executor_options(arguments)
     options = arguments.parse_args(argv)
-    out = output_folder(options.out)
-    particles = options.particles or (100 if options.quick else 200)
-    inertial = options.inertial or (1e-2 if options.quick else 1e-3)
+    particles = options.particles if options.particles is not None else \
+        (100 if options.quick else 200)
+    inertial = options.inertial if options.inertial is not None else \
+        (1e-2 if options.quick else 1e-3)
     failure_strain = 0.2 if options.quick else 0.3
     start = time.perf_counter()
     results = {}
@@ -148,6 +158,7 @@ def main(argv=None):
                   f"c = {results[name][2].cohesion:.0f} Pa")
     rows = table_rows(results)
     table = markdown(rows)
+    out = output_folder(options.out)   # only now: nothing is written if a run fails
     plot(results, out / "yield_locus.png")
     with h5py.File(out / "yield_locus.h5", "w") as handle:
         for name, (cell, test, locus) in results.items():
@@ -173,4 +184,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(0 if main() else 1)
+    sys.exit(run(main, "python -m studies.yield_locus"))

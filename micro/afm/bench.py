@@ -1,6 +1,6 @@
 """Benchmark of the pull-off fit: accuracy and interval coverage against the noise level.
 
-``python -m micro.afm.bench [--replicates 200] [--points 25]``
+``python -m micro.afm.bench [--replicates 200] [--points 25]`` (exit statuses: ``docs/cli.md``)
 
 For each relative noise level (with a 0.5 nN absolute floor and 3 % preload scatter, the noise
 model of :mod:`micro.afm.data`) and each uncertainty mode (per-point sigmas given / estimated
@@ -14,8 +14,8 @@ error and the (asymmetric) intervals describe it better. The last line is a JSON
 
 from __future__ import annotations
 
-import argparse
 import json
+import sys
 import time
 import warnings
 
@@ -23,10 +23,14 @@ import numpy as np
 
 from micro.afm.data import NoiseModel, synthetic_pull_off
 from micro.afm.fit import AdhesionFitError, fit_pull_off
+from micro.cli import CommandParser, integer
+from micro.cli import run as run_command
 from micro.contact.parameters import LudingParameters
 
 TRUTH = LudingParameters(k1=1e8, k2=2e8, kc=8e8, f0=5e-9)
 LEVELS = (0.02, 0.05, 0.1, 0.2, 0.3)
+#: fewest points of a data set: 2 line parameters + the 2-parameter noise model + 1
+MIN_POINTS = 5
 
 
 def run(replicates: int, points: int, levels=LEVELS):
@@ -69,9 +73,12 @@ def run(replicates: int, points: int, levels=LEVELS):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--replicates", type=int, default=200)
-    parser.add_argument("--points", type=int, default=25)
+    parser = CommandParser("python -m micro.afm.bench", __doc__.splitlines()[0])
+    parser.add_argument("--replicates", type=integer(1, 100000), default=200,
+                        help="seeded synthetic data sets per noise level and uncertainty mode")
+    parser.add_argument("--points", type=integer(MIN_POINTS, 10000), default=25,
+                        help=f"preloads per data set, >= {MIN_POINTS} (the fit without given "
+                             "uncertainties also estimates the noise model)")
     options = parser.parse_args(argv)
     rows = run(options.replicates, options.points)
     print(f"pull-off fit, {options.points} points, {options.replicates} replicates per row, "
@@ -89,4 +96,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_command(main, "python -m micro.afm.bench"))

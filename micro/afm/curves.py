@@ -38,10 +38,10 @@ from micro.afm.fit import PullOffFit, fit_pull_off
 from micro.contact.closed_form import overlap_at_preload
 from micro.contact.parameters import LudingParameters
 from micro.contact.path import normal_force_path
-from micro.validation import ParameterError, finite_array, positive
+from micro.validation import InputError, ParameterError, finite_array, positive
 
 
-class ForceCurveError(ValueError):
+class ForceCurveError(InputError):
     """A force-distance curve from which a quantity cannot be extracted (says which)."""
 
 

@@ -11,6 +11,13 @@ percent, ``absolute`` a small force floor [N] (thermal noise of the cantilever) 
 ``preload_relative`` the calibration scatter of the applied load. The standard deviations are
 sigma_pull = sqrt((relative pull_off_true)^2 + absolute^2) and
 sigma_preload = preload_relative preload_true.
+
+Magnitude bounds (SI, after unit conversion). A force above ``MAX_FORCE`` = 1 N is an error
+(:class:`PullOffData` refuses it: it is no AFM pull-off and would overflow the fit's linear
+algebra). Pull-off forces and non-zero preloads outside [``MIN_PLAUSIBLE_FORCE``,
+``MAX_PLAUSIBLE_FORCE``] = [1 pN, 1 mN], all-equal or all-zero pull-offs and all-equal preloads
+are implausible, not wrong: :func:`micro.afm.io.plausibility_warnings` lists them and the CSV
+reader issues each as an :class:`ImplausibleDataWarning`.
 """
 
 from __future__ import annotations
@@ -23,13 +30,37 @@ from micro.contact.closed_form import pull_off_force
 from micro.contact.parameters import LudingParameters
 from micro.validation import ParameterError, finite_array, non_negative
 
+# An AFM cantilever measures nN to uN; any force (preload, pull-off or uncertainty) above 1 N is
+# no pull-off measurement but a wrong unit or a corrupt value, and 1e300-like values overflow
+# the fit's linear algebra (LAPACK "SVD did not converge"): an error.
+MAX_FORCE = 1.0  # [N]
+# Plausible pull-off forces and non-zero preloads: below 1 pN is under the thermal noise of any
+# cantilever (typically a header in nN over values written in N: 5e-9 nN = 5e-18 N), above 1 mN
+# is beyond the range of AFM cantilevers (values in nN under a header in N). Outside: a warning.
+MIN_PLAUSIBLE_FORCE = 1e-12  # [N]
+MAX_PLAUSIBLE_FORCE = 1e-3  # [N]
+
+
+class ImplausibleDataWarning(UserWarning):
+    """Pull-off data that can be used but are probably wrong (a unit, a copied column); the
+    message says which file, column and unit and what is implausible."""
+
+
+def _check_at_most_max_force(name: str, values: np.ndarray) -> None:
+    too_large = np.flatnonzero(np.abs(values) > MAX_FORCE)
+    if too_large.size:
+        raise ParameterError(f"{name}[{too_large[0]}]", float(values[too_large[0]]),
+                             f"<= {MAX_FORCE:g} N (an AFM force above 1 N is no pull-off "
+                             f"measurement)")
+
 
 @dataclass(frozen=True)
 class PullOffData:
     """Pull-off force against preload of one particle pair (or one particle type).
 
     ``preload`` F_N and ``pull_off`` |f_pull| are positive magnitudes [N]; the optional
-    ``*_sigma`` arrays are their standard uncertainties [N] (> 0).
+    ``*_sigma`` arrays are their standard uncertainties [N] (> 0). Every value is finite and
+    at most ``MAX_FORCE`` = 1 N (ParameterError otherwise).
     """
 
     preload: np.ndarray
@@ -48,6 +79,7 @@ class PullOffData:
             if negative.size:
                 raise ParameterError(f"{name}[{negative[0]}]", float(values[negative[0]]),
                                      ">= 0 (a magnitude in N)")
+            _check_at_most_max_force(name, values)
         object.__setattr__(self, "preload", preload)
         object.__setattr__(self, "pull_off", pull_off)
         for name in ("preload_sigma", "pull_off_sigma"):
@@ -62,6 +94,7 @@ class PullOffData:
             if bad.size:
                 raise ParameterError(f"{name}[{bad[0]}]", float(values[bad[0]]),
                                      "> 0 (a standard uncertainty in N)")
+            _check_at_most_max_force(name, values)
             object.__setattr__(self, name, values)
         if self.preload_sigma is not None and self.pull_off_sigma is None:
             raise ParameterError("pull_off_sigma", None,

@@ -43,12 +43,12 @@ from scipy import optimize, stats
 
 from micro.afm.data import PullOffData
 from micro.afm.fgls import variance_coefficients, bootstrap_t_intervals
-from micro.contact.closed_form import pull_off_force
+from micro.contact.closed_form import pull_off_force, pull_off_force_unchecked
 from micro.contact.parameters import LudingParameters
-from micro.validation import ParameterError, finite, positive
+from micro.validation import InputError, ParameterError, finite, positive
 
 
-class AdhesionFitError(ValueError):
+class AdhesionFitError(InputError):
     """The data admit no physical (f0, kc) for the given k1, k2 (the message says why)."""
 
 
@@ -213,7 +213,8 @@ def fit_pull_off(preload, pull_off, k1: float, k2: float, *, pull_off_sigma=None
     ----------
     preload, pull_off : array_like [N]
         Preload F_N and pull-off |f_pull| as positive magnitudes, or a PullOffData as
-        ``preload`` (then ``pull_off`` may be None and its uncertainties are used).
+        ``preload`` (then ``pull_off`` may be None and its uncertainties are used). Finite
+        and at most 1 N (``micro.afm.data.MAX_FORCE``; ParameterError otherwise).
     k1, k2 : float [N/m]
         Loading and (maximal) un/reloading stiffness, from force-distance curves or assumed;
         k2 > k1 (load-dependent adhesion needs plastic flattening).
@@ -228,8 +229,12 @@ def fit_pull_off(preload, pull_off, k1: float, k2: float, *, pull_off_sigma=None
     bootstrap_replicates, bootstrap_seed : int
         Parametric bootstrap-t of the line model without given uncertainties (reproducible).
     """
-    data = preload if isinstance(preload, PullOffData) else PullOffData(
-        preload, pull_off, preload_sigma, pull_off_sigma)
+    if isinstance(preload, PullOffData):
+        data = preload
+        # checked again before any linear algebra: its arrays can be changed in place
+        PullOffData(data.preload, data.pull_off, data.preload_sigma, data.pull_off_sigma)
+    else:
+        data = PullOffData(preload, pull_off, preload_sigma, pull_off_sigma)
     k1 = positive("k1", k1)
     k2 = finite("k2", k2)
     if not k2 > k1:
@@ -266,7 +271,8 @@ def fit_pull_off(preload, pull_off, k1: float, k2: float, *, pull_off_sigma=None
         def model(preload_nd, theta):  # theta = (f0, kc / k1)
             params = LudingParameters(k1=k1, k2=k2, kc=max(theta[1], 0.0) * k1,
                                       f0=max(theta[0], 0.0) * scale, phi_f=phi_f)
-            return pull_off_force(params, preload_nd * scale, a12) / scale
+            # unchecked: the latent preloads of errors-in-variables may step below 0
+            return pull_off_force_unchecked(params, preload_nd * scale, a12) / scale
         bounds = (np.zeros(2), np.full(2, np.inf))
         slope, intercept = np.polyfit(x[: max(3, len(x) // 2)], y[: max(3, len(x) // 2)], 1)
         kappa0 = float(np.clip(slope, 1e-3, 0.9 * kappa_limit(k1, k2)))

@@ -1,7 +1,8 @@
 """The shipped TiO2-like AFM pull-off sample: how it was made (it is synthetic).
 
 ``python -m micro.afm.sample`` rewrites ``micro/afm/data/tio2_pull_off.csv`` from the recipe
-below; a test checks that the shipped file equals the recipe's output.
+below (no options; exit statuses: ``docs/cli.md``); a test checks that the shipped file equals
+the recipe's output.
 
 Recipe: Luding law of Table 1, simulation 3 (k1 = 1e8, k2 = 2e8, kc = 8e8 N/m, so
 kappa = 0.8) with f0 = 5 nN (the presets' constant adhesion); 24 preloads spaced
@@ -12,6 +13,7 @@ deviations written as the per-point uncertainties; seed 2005.
 
 from __future__ import annotations
 
+import sys
 from importlib import resources
 from pathlib import Path
 
@@ -19,6 +21,7 @@ import numpy as np
 
 from micro.afm.data import NoiseModel, PullOffData, synthetic_pull_off
 from micro.afm.io import read_pull_off_csv, write_pull_off_csv
+from micro.cli import CommandParser, run
 from micro.contact.parameters import LudingParameters
 
 TRUTH = LudingParameters(k1=1e8, k2=2e8, kc=8e8, f0=5e-9)
@@ -51,11 +54,14 @@ def load_sample() -> PullOffData:
     return read_pull_off_csv(sample_path())
 
 
-def main():
+def main(argv=None):
+    CommandParser("python -m micro.afm.sample",
+                  "Rewrite the shipped synthetic AFM pull-off sample "
+                  f"micro/afm/data/{FILE_NAME} from its recipe (no options).").parse_args(argv)
     path = Path(__file__).with_name("data") / FILE_NAME
     write_pull_off_csv(path, make_sample(), unit="nN", comments=COMMENTS)
     print(path)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run(main, "python -m micro.afm.sample"))

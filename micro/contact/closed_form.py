@@ -70,10 +70,30 @@ def overlap_at_preload(params: LudingParameters, preload, a12=None):
     return np.where(on_loading < star, on_loading, on_limit)
 
 
+def _non_negative_preload(preload) -> np.ndarray:
+    """``preload`` as a float array; ParameterError naming the first entry that is not >= 0
+    (negative or NaN): a preload is the magnitude of the peak compressive force."""
+    preload = np.asarray(preload, dtype=float)
+    bad = np.flatnonzero(~(preload >= 0))
+    if bad.size:
+        name = "preload" if preload.ndim == 0 else (
+            f"preload[{', '.join(map(str, np.unravel_index(bad[0], preload.shape)))}]")
+        raise ParameterError(name, float(preload.ravel()[bad[0]]),
+                             ">= 0 (a preload F_N is a compressive force magnitude in N)")
+    return preload
+
+
 def pull_off_force(params: LudingParameters, preload, a12=None):
-    """|f_pull| [N] after loading a fresh contact to the preload F_N [N] and unloading.
+    """|f_pull| [N] after loading a fresh contact to the preload F_N >= 0 [N] and unloading.
 
     Constant k2: (1 + kappa) f0 + kappa F_N. With phi_f: non-linear, saturating at
-    f0 + kc k2_hat phi_f a12 / (k2_hat + kc) once delta_max >= delta_max_star.
+    f0 + kc k2_hat phi_f a12 / (k2_hat + kc) once delta_max >= delta_max_star. A negative
+    (or NaN) preload, scalar or in an array, raises ParameterError.
     """
+    return pull_off_force_unchecked(params, _non_negative_preload(preload), a12)
+
+
+def pull_off_force_unchecked(params: LudingParameters, preload, a12=None):
+    """:func:`pull_off_force` without the preload check, for the fit's latent preloads (errors in
+    both variables), which may step below 0 while the solver searches."""
     return -maximal_attraction(params, overlap_at_preload(params, preload, a12), a12)

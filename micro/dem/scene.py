@@ -31,10 +31,46 @@ from micro.validation import (ParameterError, finite, finite_array, in_range, no
 TIO2_DENSITY = 4000.0  # kg/m^3
 DEFAULT_DIAMETER = 3e-6  # m
 DEFAULT_SPREAD = 0.5e-6  # m
+#: two discs whose centres are closer than this fraction of the smaller radius coincide: their
+#: contact has no normal (the kernel divides by the distance), so a Scene refuses them
+COINCIDENT_FRACTION = 1e-6
+#: relative overlap delta / (r_i + r_j) above which :meth:`Scene.audit` warns. Quasi-static DEM
+#: wants overlaps of about 1 % of d (kappa_s ~ 1e2 - 1e3); beyond 10 % the linear contact law
+#: (a small-strain law) and the Verlet skin (0.1 d) no longer describe the contact
+DEEP_OVERLAP = 0.1
 
 
 class AuditWarning(UserWarning):
-    """An effect that is off but would matter, or on but negligible."""
+    """An effect that is off but would matter, or on but negligible; or a packing that
+    overlaps too deeply for the contact law."""
+
+
+def _close_pairs(position: np.ndarray, box: "Box", reach: float):
+    """Pairs i < j whose centres are at most ``reach`` [m] apart (minimum image on the periodic
+    axes of ``box``, no Lees-Edwards offset) and their centre distances [m], sorted by (i, j).
+
+    A k-d tree (O(N log N)); a periodic axis is a torus of the box length, a bounded axis a
+    torus long enough (span + 2 reach) that no pair meets across it."""
+    from scipy.spatial import cKDTree
+    x = np.array(position, dtype=float)
+    size = np.empty(2)
+    for axis in range(2):
+        if box.periodic[axis]:
+            size[axis] = box.length[axis]
+            x[:, axis] = np.mod(x[:, axis] - box.lower[axis], size[axis])
+            x[x[:, axis] >= size[axis], axis] = 0.0     # mod of a tiny negative gives L
+        else:
+            x[:, axis] -= x[:, axis].min()
+            size[axis] = (float(x[:, axis].max()) + 2.0 * reach) * (1.0 + 1e-9)
+    pairs = cKDTree(x, boxsize=size).query_pairs(reach, output_type="ndarray")
+    i, j = np.sort(pairs.reshape(-1, 2), axis=1).T
+    order = np.lexsort((j, i))
+    i, j = i[order], j[order]
+    sep = x[i] - x[j]
+    for axis in range(2):
+        if box.periodic[axis]:
+            sep[:, axis] -= size[axis] * np.round(sep[:, axis] / size[axis])
+    return i, j, np.hypot(sep[:, 0], sep[:, 1])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -448,6 +484,7 @@ class Scene:
             if self.box.periodic[axis] and self.box.length[axis] < 2.0 * rc:
                 raise ParameterError(f"box length[{axis}]", float(self.box.length[axis]),
                                      f">= 2 (d_max + skin) = {2 * rc:g} m on a periodic axis")
+        self._check_coincident()
         limit = self.critical_time_step
         if self.dt is None:
             object.__setattr__(self, "dt", limit)
@@ -456,6 +493,28 @@ class Scene:
                             steps_per_contact=self.steps_per_contact,
                             rotation=eff.rotation, force=self.force_dt)
             object.__setattr__(self, "dt", float(self.dt))
+
+    def _check_coincident(self) -> None:
+        """ParameterError for the first pair (i, j) whose centres are closer than
+        COINCIDENT_FRACTION of the smaller radius (minimum image): every Engine and State is
+        built from a Scene, so no kernel sees such a pair."""
+        p = self.particles
+        if p.count < 2:
+            return
+        rad = p.radius
+        i, j, dist = _close_pairs(p.position, self.box, COINCIDENT_FRACTION * float(rad.max()))
+        smaller = np.minimum(rad[i], rad[j])
+        bad = np.flatnonzero(dist < COINCIDENT_FRACTION * smaller)
+        if bad.size:
+            k = int(bad[0])
+            a, b = int(i[k]), int(j[k])
+            at = [tuple(float(c) for c in p.position[m]) for m in (a, b)]   # plain floats
+            raise ParameterError(
+                f"position[{b}]", at[1],
+                f"apart from position[{a}] = {at[0]} (particles {a} and {b} coincide: centre "
+                f"distance {float(dist[k]):.6g} m "
+                f"< {COINCIDENT_FRACTION:g} of the smaller radius {float(smaller[k]):.6g} m, so "
+                f"their contact has no normal)")
 
     # ---- derived ----------------------------------------------------------------------------
     @property
@@ -529,6 +588,14 @@ class Scene:
         stiffness number kappa_s = k1 / (sigma L_z) and inertial number
         I = gamma_dot d sqrt(rho / sigma). Returns a dict with the numbers and the list of
         warnings (also issued as :class:`AuditWarning` when ``warn``).
+
+        The packing (the scene's particle positions, minimum image, no Lees-Edwards offset) is
+        checked for deep overlaps: max_relative_overlap is the largest delta / (r_i + r_j) with
+        delta = r_i + r_j - |x_i - x_j|, deep_overlaps the number of pairs above DEEP_OVERLAP
+        (0.1), which warns. The sum of the radii (not the smaller radius) is the scale: it is
+        the diameter of equal discs, in which the quasi-static rule "overlap ~ 1 % of d" is
+        stated, it is symmetric in i and j, and it reaches 1 only at coincidence; the warning
+        also gives the worst pair's overlap over its smaller radius.
         """
         p = self.particles
         sigma = self.typical_stress() if stress is None else non_negative("stress", stress)
@@ -582,11 +649,35 @@ class Scene:
                 out["inertial_number"] > 0:
             notes.append(f"inertial number I = {out['inertial_number']:.3g} > 1e-2: not "
                          "quasi-static")
+        out.update(self._overlap_notes(notes))
         out["warnings"] = notes
         if warn:
             for note in notes:
                 warnings.warn(note, AuditWarning, stacklevel=2)
         return out
+
+    def _overlap_notes(self, notes: list) -> dict:
+        """max_relative_overlap and deep_overlaps of the packing; a note when any pair's
+        delta / (r_i + r_j) exceeds DEEP_OVERLAP (k-d tree, O(N log N))."""
+        p = self.particles
+        rad = p.radius
+        i, j, dist = _close_pairs(p.position, self.box, 2.0 * float(rad.max()))
+        sum_r = rad[i] + rad[j]
+        delta = sum_r - dist
+        relative = delta / sum_r
+        deep = np.flatnonzero(relative > DEEP_OVERLAP)
+        if deep.size:
+            k = int(deep[np.argmax(relative[deep])])
+            a, b = int(i[k]), int(j[k])
+            notes.append(
+                f"{deep.size} particle pair{'s' if deep.size > 1 else ''} overlap"
+                f"{'' if deep.size > 1 else 's'} by more than {DEEP_OVERLAP:g} of r_i + r_j "
+                f"(the linear contact law and the neighbour skin assume small overlaps, "
+                f"~1 % of d): worst pair ({a}, {b}) overlaps {float(delta[k]):.4g} m = "
+                f"{float(relative[k]):.3g} of r_i + r_j = "
+                f"{float(delta[k] / min(rad[a], rad[b])):.3g} of the smaller radius")
+        return {"max_relative_overlap": float(max(relative.max(), 0.0)) if relative.size
+                else 0.0, "deep_overlaps": int(deep.size)}
 
     # ---- serialisation ----------------------------------------------------------------------
     def to_dict(self) -> dict:

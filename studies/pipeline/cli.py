@@ -42,6 +42,7 @@ import math
 import shutil
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -57,21 +58,21 @@ from macro.consistency import YieldLocusData, check_consistency, write_report
 from macro.io import write_vtk as write_fem_vtk
 from macro.shear_cell import SplitBox
 from micro.afm.fit import fit_pull_off
-from micro.afm.io import read_pull_off_csv
+from micro.afm.io import ImplausibleDataWarning, read_pull_off_csv
+from micro.cli import integer, one_line, real, run
 from micro.afm.sample import load_sample, sample_path
 from micro.dem.arrays import contact_arrays
 from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.dem.vtk import export
-from micro.validation import ParameterError
-from studies.afm_fit import bond_number, plot as afm_figure
+from studies.afm_fit import add_afm_options, bond_number, check_afm_options, plot as afm_figure
 from studies.common import (add_executor_options, executor_for, headline, output_folder, parser,
                             write_json)
 from studies.pipeline import report
 from studies.pipeline.runs import point_run, preshear_run, warm_up
 from studies.pipeline.uncertainty import parameter_sets, typical_contact_force
-from studies.run_store import RunStore, package_version, run_all
+from studies.run_store import RunStore, code_version, progress_bar, run_all
 
 SIGMA_PRE = 3e3      # Pa
 DIAMETER = 3e-6      # m, mean disc diameter of the cells (and their thickness L_z)
@@ -104,26 +105,50 @@ MODES = {
 }
 
 
+#: the files a pipeline run writes into ``--out`` (cleared before each run; ``runs/`` is kept)
+OWNED = ("report.md", "report.html", "results.json", "pipeline.h5", "fields.vti", "fields.h5",
+         "*.png", "cell_*.vtu", "fem_check.*", "fem_point*.vtu")
+FIGURES = {"AFM fit": "afm_fit.png", "Fitted contact law": "contact_law.png",
+           "Preshear curves": "shear_curves.png",
+           "Yield locus with Mohr circles and the adhesion band": "yield_locus.png",
+           "FEM continuum check": "fem_check.png", "Field maps": "fields.png"}
+
+
 def _arguments(argv):
-    arguments = parser(__doc__.splitlines()[0], "results/pipeline")
-    arguments.add_argument("--afm", help="pull-off CSV (default: the shipped synthetic sample)")
-    arguments.add_argument("--k1", type=float, default=1e8, help="loading stiffness [N/m]")
-    arguments.add_argument("--k2", type=float, default=2e8, help="un/reloading stiffness [N/m]")
-    arguments.add_argument("--mu", type=float, default=0.5, help="Coulomb friction coefficient")
-    arguments.add_argument("--seed", type=int, default=1, help="packing seed (all sets)")
-    arguments.add_argument("--particles", type=int, default=None, help="discs per cell")
+    arguments = parser("python -m studies.pipeline", __doc__.splitlines()[0], "results/pipeline")
+    add_afm_options(arguments, "--afm")
+    arguments.add_argument("--mu", type=real(0, 10), default=0.5,
+                           help="Coulomb friction coefficient mu [-]")
+    arguments.add_argument("--seed", type=integer(0, 2**32 - 1), default=1,
+                           help="packing seed (all parameter sets)")
+    arguments.add_argument("--particles", type=integer(16, 20000), default=None,
+                           help="discs per cell (default: the mode's, 200; quick 100)")
     arguments.add_argument("--fresh", action="store_true",
                            help="delete the stored runs in OUT/runs first (no reuse)")
     add_executor_options(arguments)
-    return arguments.parse_args(argv)
+    options = arguments.parse_args(argv)
+    check_afm_options(arguments, options)
+    return options
 
 
 def _fit(options):
-    data = load_sample() if options.afm is None else read_pull_off_csv(options.afm)
-    source = str(sample_path()) if options.afm is None else options.afm
-    fit = fit_pull_off(data, None, options.k1, options.k2,
-                       bootstrap_replicates=MODES["quick" if options.quick else "default"].bootstrap)
-    return data, source, fit
+    """Read and fit the pull-off data; returns (data, source, fit, data warnings)."""
+    source = str(sample_path()) if options.afm is None else str(options.afm)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ImplausibleDataWarning)
+        data = load_sample() if options.afm is None else read_pull_off_csv(options.afm)
+        fit = fit_pull_off(data, None, options.k1, options.k2,
+                           bootstrap_replicates=MODES["quick" if options.quick else
+                                                     "default"].bootstrap)
+    notes = []
+    for warning in caught:
+        if issubclass(warning.category, ImplausibleDataWarning):
+            notes.append(one_line(warning.message))
+            print(f"warning: {notes[-1]}", file=sys.stderr)
+        else:
+            warnings.warn_explicit(warning.message, warning.category, warning.filename,
+                                   warning.lineno)
+    return data, source, fit, notes
 
 
 def _prediction_intervals(points, residual_std):
@@ -139,15 +164,37 @@ def _prediction_intervals(points, residual_std):
     return [(float(tau - h), float(tau + h)) for tau, h in zip(points[:, 1], half)]
 
 
+def _ok(run: dict) -> bool:
+    return "failed" not in run
+
+
 def _locus(chain):
-    pre, points = chain["preshear"], chain["points"]
-    shear_points = [(p["sigma"], p["tau"]) for p in points]
+    """(locus dict, None) or (None, why not) for one chain."""
+    pre = chain["preshear"]
+    if not _ok(pre):
+        return None, f"preshear failed: {pre['failed']}"
+    shear_points = [(p["sigma"], p["tau"]) for p in chain["points"] if _ok(p)]
+    if len(shear_points) < 2:
+        return None, (f"{len(shear_points)} of {len(chain['points'])} shear points finished; "
+                      f"a locus needs 2")
     tau_pre = pre["steady"]["tau"]
     try:
         return evaluate((pre["sigma_pre"], tau_pre), shear_points,
                         above_tolerance=0.1 * tau_pre).to_dict(), None
-    except (ParameterError, ValueError) as error:
-        return None, str(error)
+    except ValueError as error:          # homogenize's checks: the locus is rejected
+        return None, f"locus rejected: {one_line(error)}"
+
+
+def _paired(chains, first, second):
+    """Shear stresses of the sets ``first`` and ``second`` at the same target normal stresses
+    (points that finished in both)."""
+    by_role = {c["set"]["role"]: {p["target_sigma"]: p for p in c["points"] if _ok(p)}
+               for c in chains if _ok(c["preshear"])}
+    if first not in by_role or second not in by_role:
+        return np.empty(0), np.empty(0)
+    common = sorted(set(by_role[first]) & set(by_role[second]))
+    return (np.array([by_role[first][s]["tau"] for s in common]),
+            np.array([by_role[second][s]["tau"] for s in common]))
 
 
 def _band(chains, sigma_pre):
@@ -156,28 +203,42 @@ def _band(chains, sigma_pre):
     t-test (:func:`scipy.stats.ttest_rel`; resolved if p < 0.05). The pairs are the
     best-determined comparison: the cohesion itself is an extrapolation to sigma = 0 that
     trades off against phi_lin. With conjugate sets also their largest mean shear-stress
-    deviation from the central set (same pull-off: the DEM noise seen directly)."""
+    deviation from the central set (same pull-off: the DEM noise seen directly).
+
+    Loci or pairs that are missing (a failed run, a rejected locus) are left out and said so:
+    ``envelope`` is None without any locus, ``adhesion_effect`` holds ``why`` instead of a test
+    with fewer than two pairs."""
     loci = [c["locus"] for c in chains if c["locus"] is not None]
-    if not loci:
-        raise ParameterError("chains", [c["error"] for c in chains], "at least one yield locus")
     sigma = np.linspace(0.0, 1.7 * sigma_pre, 60)
-    taus = np.array([lc["cohesion"] + sigma * math.tan(math.radians(lc["phi_lin"]))
-                     for lc in loci])
-    cohesion = [lc["cohesion"] for lc in loci]
-    tau = {c["set"]["role"]: np.array([p["tau"] for p in c["points"]]) for c in chains}
-    pairs = tau["high"] - tau["low"]
-    test = stats.ttest_rel(tau["high"], tau["low"])
-    effect = {"difference": float(pairs.mean()),
-              "standard_error": float(pairs.std(ddof=1) / math.sqrt(pairs.size)),
-              "p_value": float(test.pvalue), "resolved": bool(test.pvalue < 0.05)}
-    conjugates = [float(np.mean(tau[r] - tau["central"])) for r in ("conjugate+", "conjugate-")
-                  if r in tau]
-    return {"sigma": sigma, "low": taus.min(axis=0), "high": taus.max(axis=0),
-            "cohesion_range": (min(cohesion), max(cohesion)),
-            "sigma_c_range": (min(lc["sigma_c"] for lc in loci),
-                              max(lc["sigma_c"] for lc in loci)),
-            "ffc_range": (min(lc["ffc"] for lc in loci), max(lc["ffc"] for lc in loci)),
-            "adhesion_effect": effect, "conjugate_deviation": max(map(abs, conjugates)) if conjugates else None}
+    band = {"sigma": sigma, "loci": len(loci), "of": len(chains)}
+    if loci:
+        taus = np.array([lc["cohesion"] + sigma * math.tan(math.radians(lc["phi_lin"]))
+                         for lc in loci])
+        band.update(low=taus.min(axis=0), high=taus.max(axis=0),
+                    cohesion_range=(min(lc["cohesion"] for lc in loci),
+                                    max(lc["cohesion"] for lc in loci)),
+                    sigma_c_range=(min(lc["sigma_c"] for lc in loci),
+                                   max(lc["sigma_c"] for lc in loci)),
+                    ffc_range=(min(lc["ffc"] for lc in loci), max(lc["ffc"] for lc in loci)))
+    high, low = _paired(chains, "high", "low")
+    if high.size >= 2:
+        pairs = high - low
+        test = stats.ttest_rel(high, low)
+        p_value = float(test.pvalue) if math.isfinite(test.pvalue) else 1.0
+        band["adhesion_effect"] = {
+            "difference": float(pairs.mean()), "pairs": int(pairs.size),
+            "standard_error": float(pairs.std(ddof=1) / math.sqrt(pairs.size)),
+            "p_value": p_value, "resolved": bool(p_value < 0.05)}
+    else:
+        band["adhesion_effect"] = {"why": f"{high.size} shear point(s) finished in both the "
+                                          f"high and the low set; the paired test needs 2"}
+    conjugates = []
+    for role in ("conjugate+", "conjugate-"):
+        tau, central = _paired(chains, role, "central")
+        if tau.size:
+            conjugates.append(float(np.mean(tau - central)))
+    band["conjugate_deviation"] = max(map(abs, conjugates)) if conjugates else None
+    return band
 
 
 def _fields(chain, out):
@@ -201,16 +262,25 @@ def _fields(chain, out):
 
 
 def _fem(chain, mode, out):
+    """The FEM split-box check of ``chain``'s locus: a dict with ``passed`` and the points, or
+    with ``skipped`` (why it could not run) and ``passed`` False."""
     locus = chain["locus"]
+    if locus is None:
+        return {"passed": False, "points": [], "skipped": "no central yield locus to check "
+                                                          "(see the yield-locus stage)"}
     data = YieldLocusData(locus["cohesion"], locus["phi_lin"], list(locus["shear_points"]),
                           tau_interval=_prediction_intervals(locus["shear_points"],
                                                              locus["residual_std"]))
     allowance = 0.03 if mode.fem_ny >= 8 else 0.05
-    check = check_consistency(data, box=SplitBox(3.0, 1.0, mode.fem_ny), n_steps=mode.fem_steps,
-                              fem_tolerance=allowance, keep_solvers=True)
+    try:
+        check = check_consistency(data, box=SplitBox(3.0, 1.0, mode.fem_ny),
+                                  n_steps=mode.fem_steps, fem_tolerance=allowance,
+                                  keep_solvers=True)
+    except ValueError as error:       # the locus is outside what the continuum model takes
+        return {"passed": False, "points": [], "skipped": f"FEM not set up: {one_line(error)}"}
     write_report(check, out, stem="fem_check")
-    for k, run in enumerate(check.runs):
-        write_fem_vtk(out / f"fem_point{k}.vtu", run.solver)
+    for k, run_ in enumerate(check.runs):
+        write_fem_vtk(out / f"fem_point{k}.vtu", run_.solver)
     p = check.parameters
     return {"c": p.c, "phi": p.phi, "psi": p.psi, "interpretation": p.interpretation,
             "tolerance": f"the 95 % prediction interval of each DEM point about the locus (t, "
@@ -232,66 +302,113 @@ def _write_hdf5(path, data, fit, chains):
         handle["afm/covariance"] = fit.covariance
         for chain in chains:
             group = handle.create_group(f"chains/{chain['set']['role']}")
-            for key, values in chain["preshear"]["record"].items():
-                group[f"preshear/{key}"] = values
-            group["shear_points"] = np.array([(p["sigma"], p["tau"]) for p in chain["points"]])
-            group["shear_points"].attrs["columns"] = "sigma [Pa], tau [Pa]"
             for key in ("f0", "kc", "pull_off"):
                 group.attrs[key] = chain["set"][key]
+            if not _ok(chain["preshear"]):
+                group.attrs["failed"] = chain["preshear"]["failed"]
+                continue
+            for key, values in chain["preshear"]["record"].items():
+                group[f"preshear/{key}"] = values
+            done = [p for p in chain["points"] if _ok(p)]
+            group["shear_points"] = np.array([(p["sigma"], p["tau"]) for p in done]).reshape(-1, 2)
+            group["shear_points"].attrs["columns"] = "sigma [Pa], tau [Pa]"
             if chain["locus"] is not None:
                 for key in ("phi_lin", "cohesion", "sigma_c", "sigma_1", "ffc"):
                     group.attrs[key] = chain["locus"][key]
+            else:
+                group.attrs["locus_error"] = chain["error"]
+
+
+def _failures(chains, fem, field_error):
+    """Every physical outcome that left a gap in the report: (stage, what, why)."""
+    out = []
+    for chain in chains:
+        role = chain["set"]["role"]
+        if not _ok(chain["preshear"]):
+            out.append({"stage": "DEM preshear", "what": role, "why": chain["preshear"]["failed"]})
+            continue
+        for point in chain["points"]:
+            if not _ok(point):
+                out.append({"stage": "DEM shear point", "what": f"{role} at "
+                            f"{point['target_sigma']:.0f} Pa", "why": point["failed"]})
+        if chain["locus"] is None:
+            out.append({"stage": "yield locus", "what": role, "why": chain["error"]})
+    if field_error:
+        out.append({"stage": "fields", "what": "central cell", "why": field_error})
+    if "skipped" in fem:
+        out.append({"stage": "FEM check", "what": "central locus", "why": fem["skipped"]})
+    elif not fem["passed"]:
+        bad = [f"{q['sigma']:.0f} Pa" for q in fem["points"] if not q["passed"]]
+        out.append({"stage": "FEM check", "what": "central locus",
+                    "why": f"FEM limit outside the DEM interval at {', '.join(bad)}"})
+    return out
+
+
+def _dem_runs(options, mode, particles, fit, sets, store, pool):
+    """All preshears, then all shear points of the sets that reached a steady state; returns
+    (preshear results, shear-point results per set)."""
+    base = {"k1": fit.k1, "k2": fit.k2, "phi_f": fit.phi_f, "mu": options.mu,
+            "restitution": 0.5, "particles": particles, "seed": options.seed,
+            "inertial": mode.inertial, "kappa_s": 1e3, "sigma_pre": SIGMA_PRE, "max_strain": 2.0}
+    pre_specs = [dict(base, f0=s.f0, kc=s.kc) for s in sets]
+    pre_code = code_version(preshear_run)
+    with progress_bar(len(sets) * (1 + len(mode.fractions)), "DEM runs") as bar:
+        if any(store.load("preshear", spec, pre_code) is None for spec in pre_specs):
+            warm_up(pre_specs[0])
+        pres = run_all(preshear_run, "preshear", pre_specs, store, pool, progress=bar)
+        point_specs, point_args, owner = [], [], []
+        for k, (spec, pre) in enumerate(zip(pre_specs, pres)):
+            if not _ok(pre):
+                bar.update(len(mode.fractions))
+                continue
+            for fraction in mode.fractions:
+                point = {"preshear": store.key("preshear", spec, pre_code),
+                         "sigma": fraction * SIGMA_PRE, "failure_strain": mode.failure_strain,
+                         "samples": 150, "smoothing": 0.03, "drop": 0.03}
+                point_specs.append(point)
+                point_args.append((point, {"scene_json": pre["scene_json"],
+                                           "arrays": pre["arrays"]}))
+                owner.append(k)
+        done = run_all(point_run, "point", point_specs, store, pool, arguments=point_args,
+                       progress=bar)
+    points = [[p for p, k in zip(done, owner) if k == j] for j in range(len(sets))]
+    return pres, points
 
 
 def main(argv=None):
     options = _arguments(argv)
     mode = MODES["quick" if options.quick else "default"]
     particles = options.particles or mode.particles
-    out = output_folder(options.out)
-    if options.fresh and (out / "runs").exists():
-        shutil.rmtree(out / "runs")
-    store = RunStore(out / "runs")
     start = time.perf_counter()
-
-    data, source, fit = _fit(options)
-    afm_figure(fit, out / "afm_fit.png", f"AFM pull-off fit: {Path(source).name}")
+    data, source, fit, data_warnings = _fit(options)     # user errors end here, nothing written
     force = typical_contact_force(SIGMA_PRE, DIAMETER, DIAMETER)
     sets = parameter_sets(fit, force, conjugate=mode.conjugate)
-    report.contact_law_figure(fit, sets[:3], force, out / "contact_law.png")
-    print(f"AFM fit: f0 = {fit.f0:.4g} N, kc = {fit.kc:.4g} N/m; {len(sets)} parameter sets")
 
-    base = {"k1": fit.k1, "k2": fit.k2, "phi_f": fit.phi_f, "mu": options.mu,
-            "restitution": 0.5, "particles": particles, "seed": options.seed,
-            "inertial": mode.inertial, "kappa_s": 1e3, "sigma_pre": SIGMA_PRE,
-            "max_strain": 2.0, "version": package_version()}
-    pre_specs = [dict(base, f0=s.f0, kc=s.kc) for s in sets]
     with executor_for(options.scheduler, options.workers) as pool:
-        if any(store.load("preshear", spec) is None for spec in pre_specs):
-            warm_up(pre_specs[0])
-        pres = run_all(preshear_run, "preshear", pre_specs, store, pool)
-        point_specs, point_args = [], []
-        for spec, pre in zip(pre_specs, pres):
-            for fraction in mode.fractions:
-                point = {"preshear": store.key("preshear", spec), "sigma": fraction * SIGMA_PRE,
-                         "failure_strain": mode.failure_strain, "samples": 150,
-                         "smoothing": 0.03, "drop": 0.03}
-                point_specs.append(point)
-                point_args.append((point, {"scene_json": pre["scene_json"],
-                                           "arrays": pre["arrays"]}))
-        points = run_all(point_run, "point", point_specs, store, pool, arguments=point_args)
+        out = output_folder(options.out, OWNED)
+        if options.fresh and (out / "runs").exists():
+            shutil.rmtree(out / "runs")
+        store = RunStore(out / "runs")
+        afm_figure(fit, out / "afm_fit.png", f"AFM pull-off fit: {Path(source).name}")
+        report.contact_law_figure(fit, sets[:3], force, out / "contact_law.png")
+        print(f"AFM fit: f0 = {fit.f0:.4g} N, kc = {fit.kc:.4g} N/m; {len(sets)} parameter sets",
+              flush=True)
+        pres, points = _dem_runs(options, mode, particles, fit, sets, store, pool)
     dem_seconds = time.perf_counter() - start
 
-    per = len(mode.fractions)
     chains = []
-    for k, (s, pre) in enumerate(zip(sets, pres)):
-        chain = {"set": s.to_dict(), "preshear": pre, "points": points[k * per:(k + 1) * per]}
+    for s, pre, chain_points in zip(sets, pres, points):
+        chain = {"set": s.to_dict(), "preshear": pre, "points": chain_points}
         chain["locus"], chain["error"] = _locus(chain)
         chains.append(chain)
     band = _band(chains, SIGMA_PRE)
-    _fields(chains[0], out)
-    fem = _fem(chains[0], mode, out) if chains[0]["locus"] is not None else \
-        {"passed": False, "points": [], "c": math.nan, "phi": math.nan, "psi": math.nan,
-         "interpretation": "no central locus", "tolerance": chains[0]["error"]}
+    field_error = None
+    if _ok(chains[0]["preshear"]):
+        _fields(chains[0], out)
+    else:
+        field_error = "the central preshear failed"
+    fem = _fem(chains[0], mode, out)
+    failures = _failures(chains, fem, field_error)
 
     report.shear_curves_figure(chains, out / "shear_curves.png")
     report.yield_locus_figure(chains, band, SIGMA_PRE, out / "yield_locus.png")
@@ -304,8 +421,13 @@ def main(argv=None):
              "cell_contacts.vtu": "its contact network", "fem_check.json": "FEM check",
              "runs/": "the stored DEM runs (reused on a rerun)"}
     files.update({f"fem_point{k}.vtu": "FEM fields at shear point k" for k in range(len(fem["points"]))})
+    files = {name: what for name, what in files.items()
+             if name.startswith("report.") or name == "results.json" or (out / name).exists()}
+    central = chains[0]["locus"] or {}
     results = {
         "mode": mode.name, "mode_note": mode.note,
+        "status": "complete" if not failures else "complete with failures",
+        "failures": failures, "data_warnings": data_warnings,
         "afm": {"source": source, "source_name": Path(source).name, "fit": fit.to_dict(),
                 "bond": bond_number(fit, SIGMA_PRE, DIAMETER, DIAMETER)},
         "uncertainty": {"typical_contact_force": force, "method": (
@@ -316,39 +438,47 @@ def main(argv=None):
             "sets": [s.to_dict() for s in sets]},
         "chains": [{"set": c["set"], "locus": c["locus"], "error": c["error"],
                     "points": c["points"],
-                    "preshear": {k: c["preshear"][k] for k in
-                                 ("sigma_pre", "steady", "seconds", "dimensionless_groups")}}
+                    "preshear": ({k: c["preshear"][k] for k in
+                                  ("sigma_pre", "steady", "seconds", "dimensionless_groups")}
+                                 if _ok(c["preshear"]) else c["preshear"])}
                    for c in chains],
         "band": {k: v for k, v in band.items() if k not in ("sigma", "low", "high")},
-        "fem": fem, "scaling": chains[0]["preshear"]["scaling"], "particles": particles,
+        "fem": fem, "scaling": _scaling(pres), "particles": particles,
         "runs": {"computed": store.computed, "reused": store.reused},
         "dem_seconds": dem_seconds, "wall_seconds": time.perf_counter() - start,
         "files": files}
-    figures = {"AFM fit": "afm_fit.png", "Fitted contact law": "contact_law.png",
-               "Preshear curves": "shear_curves.png",
-               "Yield locus with Mohr circles and the adhesion band": "yield_locus.png",
-               "FEM continuum check": "fem_check.png", "Field maps": "fields.png"}
-    text = report.markdown(results, figures)
+    text = report.markdown(results, FIGURES, out)
     (out / "report.md").write_text(text)
     (out / "report.html").write_text(report.html_page(text, out))
     write_json(out / "results.json", results)
-    central = chains[0]["locus"] or {}
+    cohesion = band.get("cohesion_range")
     print(f"central locus: phi_lin = {central.get('phi_lin', math.nan):.1f} deg, cohesion = "
-          f"{central.get('cohesion', math.nan):.0f} Pa; band {band['cohesion_range'][0]:.0f}-"
-          f"{band['cohesion_range'][1]:.0f} Pa; FEM check {'PASS' if fem['passed'] else 'FAIL'}")
+          f"{central.get('cohesion', math.nan):.0f} Pa; band "
+          + (f"{cohesion[0]:.0f}-{cohesion[1]:.0f} Pa" if cohesion else "none")
+          + f"; FEM check {'PASS' if fem['passed'] else 'FAIL'}")
+    for failure in failures:
+        print(f"failed: {failure['stage']} ({failure['what']}): {failure['why']}")
     print(f"wall time {results['wall_seconds']:.1f} s; wrote {out}/report.html, report.md, "
           f"results.json")
-    headline({"phi_lin": central.get("phi_lin"), "cohesion": central.get("cohesion"),
-              "sigma_c": central.get("sigma_c"), "ffc": central.get("ffc"),
-              "cohesion_band": band["cohesion_range"], "fem_passed": fem["passed"],
+    headline({"status": results["status"], "phi_lin": central.get("phi_lin"),
+              "cohesion": central.get("cohesion"), "sigma_c": central.get("sigma_c"),
+              "ffc": central.get("ffc"), "cohesion_band": cohesion,
+              "fem_passed": fem["passed"], "failures": [f"{f['stage']}: {f['what']}"
+                                                         for f in failures],
               "wall_seconds": results["wall_seconds"]})
     return results
 
 
+def _scaling(pres):
+    """The scaling record of the first preshear that ran (all sets share the cell)."""
+    return next((pre["scaling"] for pre in pres if _ok(pre)), None)
+
+
 def console() -> int:
-    """Entry point of the ``cohesive-pipeline`` console script (exit status 0 on success)."""
-    main()
-    return 0
+    """Entry point of ``python -m studies.pipeline`` and the ``cohesive-pipeline`` console
+    script: exit status 0 when the chain ran (whatever the physics said), 2 for a user error
+    (one line on stderr), 1 for a bug (docs/cli.md)."""
+    return run(main, "python -m studies.pipeline")
 
 
 if __name__ == "__main__":

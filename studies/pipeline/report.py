@@ -45,6 +45,8 @@ def shear_curves_figure(chains, path) -> None:
     """Preshear tau against shear strain of every chain, with the detected steady state."""
     figure, axis = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
     for k, chain in enumerate(chains):
+        if "failed" in chain["preshear"]:
+            continue
         record = chain["preshear"]["record"]
         axis.plot(record["strain"], np.asarray(record["tau"]) / 1e3, color=f"C{k}", lw=0.9,
                   label=chain["set"]["role"])
@@ -67,8 +69,18 @@ def yield_locus_figure(chains, band, sigma_pre, path) -> None:
     """Yield loci of all chains with the band, the DEM points and the central Mohr circles."""
     figure, axis = plt.subplots(figsize=(7.2, 5), constrained_layout=True)
     sigma = np.asarray(band["sigma"])
-    axis.fill_between(sigma / 1e3, np.asarray(band["low"]) / 1e3, np.asarray(band["high"]) / 1e3,
-                      color="C0", alpha=0.2, label="envelope of the parameter sets' loci")
+    if "low" in band:
+        axis.fill_between(sigma / 1e3, np.asarray(band["low"]) / 1e3,
+                          np.asarray(band["high"]) / 1e3, color="C0", alpha=0.2,
+                          label=f"envelope of the parameter sets' loci ({band['loci']} of "
+                                f"{band['of']})")
+    for k, chain in enumerate(chains):      # the shear points of rejected loci, as open marks
+        if chain.get("locus") is None and "failed" not in chain["preshear"]:
+            done = [(p["sigma"], p["tau"]) for p in chain["points"] if "failed" not in p]
+            if done:
+                done = np.array(done) / 1e3
+                axis.plot(done[:, 0], done[:, 1], "o", mfc="none", color=f"C{k}", ms=5,
+                          label=f"{chain['set']['role']}: points (no locus)")
     for k, chain in enumerate(chains):
         locus = chain.get("locus")
         if locus is None:
@@ -136,84 +148,134 @@ def _value(x, digits=3):
     return f"{x:.{digits}g}"
 
 
-def markdown(results: dict, figures: dict) -> str:
-    """The report as Markdown; ``figures`` maps a caption to a file name in the folder."""
-    fit = results["afm"]["fit"]
-    lines = [f"# Pipeline report: {results['afm']['source_name']}", "",
-             f"Mode: **{results['mode']}**. {results['mode_note']}", "",
-             f"Wall time {results['wall_seconds']:.0f} s (DEM runs computed: "
-             f"{results['runs']['computed']}, reused from `runs/`: {results['runs']['reused']}).",
-             "", "## 1. AFM fit", "",
-             f"f0 = {fit['f0'] * 1e9:.3g} nN {_value([v * 1e9 for v in fit['f0_interval']])}, "
-             f"kc = {fit['kc']:.3g} N/m {_value(fit['kc_interval'])}, kappa = {fit['kappa']:.3g} "
-             f"(95 % intervals; k1 = {fit['k1']:.3g}, k2 = {fit['k2']:.3g} N/m assumed; "
-             f"uncertainty {fit['uncertainty']}).", "",
-             "## 2. Parameter sets carried through", "",
-             results["uncertainty"]["method"], "",
-             "| set | f0 [nN] | kc [N/m] | pull-off at F_N [nN] | phi_lin [deg] | cohesion [Pa] "
-             "| sigma_c [Pa] | sigma_1 [Pa] | ffc |", "|---|---|---|---|---|---|---|---|---|"]
-    for chain in results["chains"]:
-        s, locus = chain["set"], chain.get("locus")
-        row = f"| {s['role']} | {s['f0'] * 1e9:.3g} | {s['kc']:.3g} | {s['pull_off'] * 1e9:.3g} |"
-        if locus is None:
-            row += f" failed: {chain['error']} | | | | |"
-        else:
-            row += (f" {locus['phi_lin']:.1f} | {locus['cohesion']:.0f} "
-                    f"{_value(locus['cohesion_interval'])} | {locus['sigma_c']:.0f} | "
-                    f"{locus['sigma_1']:.0f} | {_value(locus['ffc'])} |")
-        lines.append(row)
-    band = results["band"]
+def _outcome(results: dict) -> list[str]:
+    """The report's first section: whether the chain ran through, and every gap and why."""
+    lines = ["## Outcome", ""]
+    if not results["failures"]:
+        lines += ["Every stage ran: all DEM runs finished, every parameter set gave a yield "
+                  "locus, the FEM check ran.", ""]
+    else:
+        lines += ["The chain ran to the end; these stages left gaps (physical outcomes, "
+                  "reported, not errors):", "", "| stage | what | why |", "|---|---|---|"]
+        lines += [f"| {f['stage']} | {f['what']} | {f['why']} |" for f in results["failures"]]
+        lines.append("")
+    if results["data_warnings"]:
+        lines += ["Warnings on the input data:", ""]
+        lines += [f"* {w}" for w in results["data_warnings"]]
+        lines.append("")
+    return lines
+
+
+def _adhesion_effect(band: dict) -> str:
     effect = band["adhesion_effect"]
+    if "why" in effect:
+        return f"Effect of the adhesion uncertainty: not tested ({effect['why']})."
     verdict = ("resolved: the adhesion uncertainty moves the locus by more than the DEM scatter"
                if effect["resolved"] else
                "not resolved: at this cell size the DEM scatter of a locus exceeds what the "
                "adhesion uncertainty changes, so the envelope below is DEM scatter, not an "
                "adhesion band (larger cells or more seeds would resolve it: the scatter falls "
                "about like one over the square root of the particle count)")
+    return (f"Effect of the adhesion uncertainty: the shear points of the high set lie "
+            f"{effect['difference']:.0f} +- {effect['standard_error']:.0f} Pa above those of "
+            f"the low set at the same normal stresses (mean and standard error of "
+            f"{effect['pairs']} paired differences; paired t-test p = {effect['p_value']:.2g}): "
+            f"**{verdict}**.")
+
+
+def _envelope(band: dict) -> str:
+    if "cohesion_range" not in band:
+        return "Envelope of the loci: none (no parameter set gave a locus)."
+    return (f"Envelope of the {band['loci']} loci (of {band['of']} sets): cohesion "
+            f"{band['cohesion_range'][0]:.0f} - {band['cohesion_range'][1]:.0f} Pa, sigma_c "
+            f"{band['sigma_c_range'][0]:.0f} - {band['sigma_c_range'][1]:.0f} Pa, ffc "
+            f"{_value(band['ffc_range'])}.")
+
+
+def _fem_section(fem: dict) -> list[str]:
+    lines = ["## 4. Continuum check (FEM split box)", ""]
+    if "skipped" in fem:
+        return lines + [f"Not run: {fem['skipped']}. Consistency: **not checked**.", ""]
+    lines += [f"Mohr-Coulomb c = {fem['c']:.0f} Pa, phi = {fem['phi']:.1f} deg, psi = "
+              f"{fem['psi']:.1f} deg from the central locus ({fem['interpretation']}); "
+              f"tolerance: {fem['tolerance']}.", "",
+              "| sigma [Pa] | tau DEM [Pa] | tau locus [Pa] | tau FEM [Pa] | FEM - locus | pass |",
+              "|---|---|---|---|---|---|"]
+    for p in fem["points"]:
+        lines.append(f"| {p['sigma']:.0f} | {p['tau_dem']:.0f} [{p['tau_low']:.0f}, "
+                     f"{p['tau_high']:.0f}] | {p['tau_locus']:.0f} | {p['tau_fem']:.0f} | "
+                     f"{100 * (p['tau_fem'] - p['tau_locus']) / p['tau_locus']:+.1f} % | "
+                     f"{'yes' if p['passed'] else 'no'} |")
+    return lines + ["", f"Consistency: **{'PASS' if fem['passed'] else 'FAIL'}**.", ""]
+
+
+def markdown(results: dict, figures: dict, folder: Path) -> str:
+    """The report as Markdown; ``figures`` maps a caption to a file name in ``folder``; a
+    figure that is not there is named as missing."""
+    fit = results["afm"]["fit"]
+    lines = [f"# Pipeline report: {results['afm']['source_name']}", "",
+             f"Mode: **{results['mode']}**. {results['mode_note']}", "",
+             f"Status: **{results['status']}**. Wall time {results['wall_seconds']:.0f} s (DEM "
+             f"runs computed: {results['runs']['computed']}, reused from `runs/`: "
+             f"{results['runs']['reused']}).", ""]
+    lines += _outcome(results)
+    lines += ["## 1. AFM fit", "",
+              f"f0 = {fit['f0'] * 1e9:.3g} nN {_value([v * 1e9 for v in fit['f0_interval']])}, "
+              f"kc = {fit['kc']:.3g} N/m {_value(fit['kc_interval'])}, kappa = {fit['kappa']:.3g} "
+              f"(95 % intervals; k1 = {fit['k1']:.3g}, k2 = {fit['k2']:.3g} N/m assumed; "
+              f"uncertainty {fit['uncertainty']}).", "",
+              "## 2. Parameter sets carried through", "",
+              results["uncertainty"]["method"], "",
+              "| set | f0 [nN] | kc [N/m] | pull-off at F_N [nN] | phi_lin [deg] | cohesion [Pa] "
+              "| sigma_c [Pa] | sigma_1 [Pa] | ffc |", "|---|---|---|---|---|---|---|---|---|"]
+    for chain in results["chains"]:
+        s, locus = chain["set"], chain.get("locus")
+        row = f"| {s['role']} | {s['f0'] * 1e9:.3g} | {s['kc']:.3g} | {s['pull_off'] * 1e9:.3g} |"
+        if locus is None:
+            row += f" no locus: {chain['error']} | | | | |"
+        else:
+            row += (f" {locus['phi_lin']:.1f} | {locus['cohesion']:.0f} "
+                    f"{_value(locus['cohesion_interval'])} | {locus['sigma_c']:.0f} | "
+                    f"{locus['sigma_1']:.0f} | {_value(locus['ffc'])} |")
+        lines.append(row)
+    band = results["band"]
     conjugate = ("" if band["conjugate_deviation"] is None else
                  f" The conjugate sets, whose pull-off equals the central one, deviate from its "
                  f"shear stresses by up to {band['conjugate_deviation']:.0f} Pa on average: the "
                  f"DEM noise seen directly.")
-    lines += ["", f"Effect of the adhesion uncertainty: the shear points of the high set lie "
-              f"{effect['difference']:.0f} +- {effect['standard_error']:.0f} Pa above those of "
-              f"the low set at the same normal stresses (mean and standard error of the paired "
-              f"differences; paired t-test p = {effect['p_value']:.2g}): **{verdict}**."
-              f"{conjugate} Envelope of all loci: "
-              f"cohesion {band['cohesion_range'][0]:.0f} - {band['cohesion_range'][1]:.0f} Pa, "
-              f"sigma_c {band['sigma_c_range'][0]:.0f} - {band['sigma_c_range'][1]:.0f} Pa, ffc "
-              f"{_value(band['ffc_range'])}.", "",
+    lines += ["", _adhesion_effect(band) + conjugate + " " + _envelope(band), "",
               "## 3. DEM runs", "", "| set | sigma_pre [Pa] | tau_pre [Pa] | steady at strain | I "
               "| kappa_s | Bond number | wall time [s] |", "|---|---|---|---|---|---|---|---|"]
     for chain in results["chains"]:
-        p, g = chain["preshear"], chain["preshear"]["dimensionless_groups"]
+        p = chain["preshear"]
+        if "failed" in p:
+            lines.append(f"| {chain['set']['role']} | failed: {p['failed']} | | | | | | |")
+            continue
+        g = p["dimensionless_groups"]
         lines.append(f"| {chain['set']['role']} | {p['sigma_pre']:.0f} | {p['steady']['tau']:.0f} "
                      f"| {p['steady']['strain']:.2f} | {g['inertial_number']:.2g} | "
                      f"{g['stiffness_number']:.3g} | {g['bond_number']:.3g} | {p['seconds']:.1f} |")
-    fem = results["fem"]
-    lines += ["", f"Scaling (DEM section 5 of DESIGN): stiffness scaled by "
-              f"{results['scaling']['stiffness_factor']:.3g} to kappa_s = "
-              f"{results['scaling']['kappa_s']:.3g} (physical {results['scaling']['kappa_s_physical']:.3g}); "
-              f"lab-equivalent drive {results['scaling']['lab_velocity_mm_per_min']:.3g} mm/min.", "",
-              "## 4. Continuum check (FEM split box)", "",
-              f"Mohr-Coulomb c = {fem['c']:.0f} Pa, phi = {fem['phi']:.1f} deg, psi = {fem['psi']:.1f} "
-              f"deg from the central locus ({fem['interpretation']}); tolerance: {fem['tolerance']}.", "",
-              "| sigma [Pa] | tau DEM [Pa] | tau locus [Pa] | tau FEM [Pa] | FEM - locus | pass |",
-              "|---|---|---|---|---|---|"]
-    for p in fem["points"]:
-        lines.append(f"| {p['sigma']:.0f} | {p['tau_dem']:.0f} [{p['tau_low']:.0f}, {p['tau_high']:.0f}] | "
-                     f"{p['tau_locus']:.0f} | {p['tau_fem']:.0f} | "
-                     f"{100 * (p['tau_fem'] - p['tau_locus']) / p['tau_locus']:+.1f} % | "
-                     f"{'yes' if p['passed'] else 'no'} |")
-    lines += ["", f"Consistency: **{'PASS' if fem['passed'] else 'FAIL'}**.", "", "## Figures", ""]
+    scaling = results["scaling"]
+    if scaling is not None:
+        lines += ["", f"Scaling (docs/dem.md, micro.scenes.scaling): stiffness scaled by "
+                  f"{scaling['stiffness_factor']:.3g} to kappa_s = {scaling['kappa_s']:.3g} "
+                  f"(physical {scaling['kappa_s_physical']:.3g}); lab-equivalent drive "
+                  f"{scaling['lab_velocity_mm_per_min']:.3g} mm/min.", ""]
+    lines += _fem_section(results["fem"])
+    lines += ["## Figures", ""]
     for caption, name in figures.items():
-        lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
+        lines += [f"### {caption}", ""]
+        lines += [f"![{caption}]({name})" if (Path(folder) / name).exists() else
+                  f"Missing figure: `{name}` was not produced (see Outcome)."]
+        lines.append("")
     lines += ["## Files", ""] + [f"* `{name}`: {what}" for name, what in results["files"].items()]
     return "\n".join(lines) + "\n"
 
 
 def html_page(text: str, folder: Path) -> str:
     """A self-contained HTML page of the Markdown ``text`` (headings, tables, lists,
-    paragraphs, images embedded as base64 PNG)."""
+    paragraphs, images embedded as base64 PNG; an image that is not in ``folder`` is named as
+    missing)."""
     out, table = [], []
 
     def inline(line):
@@ -236,7 +298,10 @@ def html_page(text: str, folder: Path) -> str:
             continue
         flush()
         image = re.match(r"!\[(.*)\]\((.*)\)", line)
-        if image:
+        if image and not (folder / image.group(2)).exists():
+            out.append(f"<p><b>Missing figure</b>: <code>{html.escape(image.group(2))}</code> "
+                       f"was not produced.</p>")
+        elif image:
             data = base64.b64encode((folder / image.group(2)).read_bytes()).decode()
             out.append(f'<img alt="{html.escape(image.group(1))}" '
                        f'src="data:image/png;base64,{data}" style="max-width:100%">')

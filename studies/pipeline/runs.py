@@ -10,6 +10,10 @@ A spec (JSON-serialisable dict) holds everything a run depends on, so that
   steady-state detection, sigma_pre, the scaling record and the dimensionless groups.
 * ``point_run(spec, checkpoint)``: one shear point from that checkpoint at sigma_sh
   (:func:`micro.scenes.yield_test.shear_point`).
+
+A physical outcome that ends a run early - the DEM diverged, or the preshear reached no steady
+state within ``max_strain`` - is a result, not an error: the run returns ``{"failed": why}``
+(stored like any result, so a resumed pipeline reports the same), and the pipeline reports it.
 """
 
 from __future__ import annotations
@@ -20,11 +24,12 @@ import numpy as np
 
 from micro.contact import LudingParameters
 from micro.contact.presets import with_friction
-from micro.dem.engine import Engine
+from micro.dem.engine import Engine, SimulationDiverged
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.scenes.periodic_shear import periodic_shear_cell
 from micro.scenes.yield_test import presheared, shear_point
+from micro.validation import ParameterError
 
 
 def model_of(spec: dict):
@@ -47,7 +52,14 @@ def warm_up(spec: dict) -> None:
 
 def preshear_run(spec: dict) -> dict:
     cell = cell_of(spec)
-    pre = presheared(cell, max_strain=spec["max_strain"])
+    try:
+        pre = presheared(cell, max_strain=spec["max_strain"])
+    except SimulationDiverged as error:
+        return {"failed": f"the DEM diverged during the preshear: {error}"}
+    except ParameterError as error:     # no steady state within max_strain (a physical outcome)
+        if error.name != "max_strain":
+            raise
+        return {"failed": f"no steady state: {error}"}
     scene = Scene.from_json(pre.scene_json)
     probe = Engine(scene, state=State.from_arrays(scene, pre.arrays))
     probe.advance(1, observe=True)
@@ -60,7 +72,11 @@ def preshear_run(spec: dict) -> dict:
 
 
 def point_run(spec: dict, checkpoint: dict) -> dict:
-    point = shear_point(checkpoint["scene_json"], checkpoint["arrays"], spec["sigma"],
-                        spec["failure_strain"], spec["samples"], spec["smoothing"],
-                        spec["drop"])
+    try:
+        point = shear_point(checkpoint["scene_json"], checkpoint["arrays"], spec["sigma"],
+                            spec["failure_strain"], spec["samples"], spec["smoothing"],
+                            spec["drop"])
+    except SimulationDiverged as error:
+        return {"failed": f"the DEM diverged at sigma_sh = {spec['sigma']:.0f} Pa: {error}",
+                "target_sigma": float(spec["sigma"])}
     return asdict(point)

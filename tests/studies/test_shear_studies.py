@@ -14,7 +14,7 @@ import meshio
 import numpy as np
 import pytest
 
-from micro.validation import ParameterError
+from micro.cli import run
 from studies import shear_band, shear_porosity
 
 
@@ -134,16 +134,23 @@ def test_band_files_and_numbers(band_run):
 
 @pytest.mark.parametrize("argv, name", [
     (["--presets", "granite"], "--presets"),
+    (["--presets", "hooke", "hooke"], "--presets"),
     (["--travel", "-1"], "--travel"),
     (["--inertial", "0.5"], "--inertial"),
+    (["--particles", "90"], "--particles"),
 ])
-def test_bad_porosity_options(tmp_path, argv, name):
-    with pytest.raises(ParameterError) as info:
-        shear_porosity.main(argv + ["--quick", "--out", str(tmp_path)])
-    assert info.value.name == name
+def test_bad_porosity_options(tmp_path, capsys, argv, name):
+    # checked while parsing: status 2, one line naming the option, nothing written
+    status = run(shear_porosity.main, "python -m studies.shear_porosity",
+                 argv + ["--quick", "--out", str(tmp_path / "out")])
+    error = capsys.readouterr().err.strip()
+    assert status == 2 and len(error.splitlines()) == 1 and f"argument {name}:" in error
+    assert not (tmp_path / "out").exists()
 
 
-def test_bad_band_window(tmp_path):
-    with pytest.raises(ParameterError) as info:
-        shear_band.main(["--quick", "--travel", "1", "--window", "2", "--out", str(tmp_path)])
-    assert info.value.name == "--window"
+def test_bad_band_window(tmp_path, capsys):
+    status = run(shear_band.main, "python -m studies.shear_band",
+                 ["--quick", "--travel", "1", "--window", "2", "--out", str(tmp_path / "out")])
+    error = capsys.readouterr().err.strip()
+    assert status == 2 and "argument --window: 2 is not allowed: must be <= --travel = 1" in error
+    assert not (tmp_path / "out").exists()
