@@ -25,6 +25,7 @@ import math
 import os
 import re
 import sys
+import tempfile
 import traceback
 from pathlib import Path
 from typing import Callable
@@ -148,10 +149,21 @@ def writable_folder(text: str) -> Path:
         raise argparse.ArgumentTypeError(
             f"{text!r} is not allowed: {str(probe)!r} is a file, not a folder; must be a writable "
             f"folder")
-    if not os.access(probe, os.W_OK | os.X_OK) or _read_only_mount(probe):
+    if not os.access(probe, os.W_OK | os.X_OK) or _read_only_mount(probe) or \
+            not _can_create_in(probe):
         raise argparse.ArgumentTypeError(
             f"{text!r} is not allowed: {str(probe)!r} is not writable; must be a writable folder")
     return path
+
+
+def _can_create_in(folder: Path) -> bool:
+    """True if a file can be created (and is at once removed) in ``folder``: the only test
+    that also holds for root, special file systems and ACLs."""
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
 
 
 def _read_only_mount(folder: Path) -> bool:

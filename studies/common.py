@@ -67,11 +67,14 @@ def output_folder(path, owned: tuple[str, ...] = ()) -> Path:
     patterns ``owned`` (the files this study writes), so that no file of an earlier run can be
     mistaken for one of this run; other files (and ``runs/``) are kept."""
     folder = Path(path)
-    folder.mkdir(parents=True, exist_ok=True)
-    for pattern in owned:
-        for stale in folder.glob(pattern):
-            if stale.is_file():
-                stale.unlink()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        for pattern in owned:
+            for stale in folder.glob(pattern):
+                if stale.is_file():
+                    stale.unlink()
+    except OSError as error:
+        raise ParameterError("--out", str(path), f"a writable folder ({one_line(error)})") from None
     return folder
 
 

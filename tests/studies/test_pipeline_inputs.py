@@ -127,3 +127,13 @@ def test_help_names_the_command_and_every_default(capsys):
         assert f"(default: {default}" in entries[option], entries[option]
     for option in ("--afm", "--particles", "--scheduler"):     # None defaults are explained
         assert "default:" in entries[option] and "None" not in entries[option]
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux /proc (a folder no "
+                                                           "one may write, not even root)")
+def test_a_folder_that_cannot_be_written_is_named(capsys):
+    status = run(main, PROG, ["--quick", "--out", "/proc/cohesive_out"])
+    message = capsys.readouterr().err.strip()
+    assert status == 2 and len(message.splitlines()) == 1
+    assert "--out" in message and "'/proc' is not writable" in message
+    assert not os.path.exists("/proc/cohesive_out")
