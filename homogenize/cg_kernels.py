@@ -3,7 +3,7 @@
 Kept apart from the Python API (``coarse_grain.py``): plain arrays in, plain
 arrays out, no validation. Every kernel is a module-level ``@njit(cache=True)``
 function; the kernel kind is a runtime integer (GAUSSIAN or LUCY), which costs
-nothing measurable (DESIGN section 5).
+nothing measurable (docs/dem.md, "Numba notes").
 
 Geometry: grids are always 3-D here (a 2D grid has nz = 1, z = 0, hz = 1) and
 positions are padded to three components, so one code path serves 2D and 3D.

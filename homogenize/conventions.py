@@ -1,7 +1,7 @@
 """Sign convention of the homogenize package: the one place where it is converted.
 
 The toolkit uses the powder-mechanics convention: **compression positive** for
-normal forces and stresses (DESIGN section 3). The Goldhirsch / Weinhart et al.
+normal forces and stresses (docs/physics.md section 1). The Goldhirsch / Weinhart et al.
 (2012, Granular Matter 14:289) coarse-graining formulas are written tension
 positive,
 
@@ -9,7 +9,7 @@ positive,
 
 with f_ij the force on i from j and r_ij = r_i - r_j. ``coarse_grain`` forms
 exactly this sigma_W and converts it here, once. The Love-Weber region average
-(``stress.py``) is written compression positive directly (DESIGN section 7),
+(``stress.py``) is written compression positive directly (docs/physics.md section 11),
 
     sigma = (1/V) [sum_c f_ij (x) r_ij + sum_i m_i v'_i (x) v'_i],
 

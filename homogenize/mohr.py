@@ -7,7 +7,7 @@ A circle of centre s and radius r on the sigma axis touches the locus when
 at the tangency point (sigma_T, tau_T) = (s - r sin(phi), r cos(phi)).
 
 Steady-state (preshear) circle through P = (sigma_pre, tau_pre), tangent to the locus
-(DESIGN section 6): s solves
+(docs/physics.md section 9): s solves
 
     cos^2(phi) s^2 - 2 (sigma_pre + c sin(phi) cos(phi)) s + sigma_pre^2 + tau_pre^2 - c^2 cos^2(phi) = 0.
 

@@ -3,7 +3,7 @@
 Any DEM code (this toolkit's engine, LAMMPS/LIGGGHTS dumps, MercuryDPM output)
 can fill a :class:`Snapshot`; nothing here imports the engine.
 
-Conventions (DESIGN section 3): SI units; contact ``c = (i, j)`` carries the
+Conventions (docs/physics.md section 1): SI units; contact ``c = (i, j)`` carries the
 force **on i from j**, ``forces[c]``, and the branch vector
 ``branch[c] = x_i - x_j`` (from j to i, along the contact normal n); a wall
 contact of particle i carries the force on i from the wall and the vector

@@ -1,4 +1,4 @@
-"""Yield-locus evaluation of a Jenike / ring shear test (DESIGN section 6).
+"""Yield-locus evaluation of a Jenike / ring shear test (docs/physics.md section 9).
 
 ``evaluate(preshear, shear_points)`` with preshear = (sigma_pre, tau_pre) and
 shear_points = [(sigma, tau), ...] in Pa (compression positive):

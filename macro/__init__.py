@@ -1,4 +1,4 @@
-"""Continuum check: plane-strain Mohr-Coulomb shear cell in scikit-fem (DESIGN section 8).
+"""Continuum check: plane-strain Mohr-Coulomb shear cell in scikit-fem (docs/macro.md).
 
 Modules (one job each):
 

@@ -1,6 +1,6 @@
 r"""Quadrature-point kinematics and assembly for vector P2 triangles (scikit-fem).
 
-The strain is **compression positive** (DESIGN section 3), the one sign conversion
+The strain is **compression positive** (docs/physics.md section 1), the one sign conversion
 of :mod:`macro`:
 
 .. math::

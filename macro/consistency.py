@@ -11,7 +11,7 @@ with the attributes
 * optionally ``tau_interval``: one ``(low, high)`` [Pa] confidence interval per point,
   or ``tau_tolerance`` (relative); otherwise the check's ``rel_tolerance`` applies.
 
-Interpretation of the horizontal plane (Davis 1968; DESIGN section 6.5). A
+Interpretation of the horizontal plane (Davis 1968; docs/physics.md section 10). A
 shear cell measures :math:`\sigma, \tau` on the horizontal plane, which is a
 zero-extension plane, so the continuum's limit there is Davis' value
 

@@ -1,6 +1,6 @@
 r"""Plane-strain elastic-perfectly plastic Mohr-Coulomb material.
 
-Convention (DESIGN section 3): compression positive for stresses and strains.
+Convention (docs/physics.md section 1): compression positive for stresses and strains.
 Principal stresses are sorted :math:`\sigma_1 \ge \sigma_2 \ge \sigma_3`
 (:math:`\sigma_1` the major compressive stress). The yield function and the
 plastic potential are

@@ -5,7 +5,7 @@ Plane strain, perfect plasticity, non-associated flow (de Souza Neto, Peric & Ow
 Damkilde & Andersen 2007, Comput. Struct. 85:1795). Vectorised over any number
 of quadrature points.
 
-Convention: **compression positive** (stresses and strains, DESIGN section 3), the
+Convention: **compression positive** (stresses and strains, docs/physics.md section 1), the
 same as the public API, so nothing is converted here. Stress arrays have the
 components ``(xx, yy, zz, xy)`` on axis 0; strain increments are Voigt
 ``(xx, yy, gamma_xy)`` with ``eps_zz = 0`` (plane strain). The only sign

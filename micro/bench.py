@@ -33,6 +33,7 @@ import numpy as np
 
 from micro.cli import CommandParser, integer, real, run
 from micro.contact import ContactModel, RollingParameters, table1_preset
+from micro.contact.groups import shear_rate_for
 from micro.dem.engine import Engine
 from micro.dem.packing import random_packing
 from micro.dem.scene import Effects, LeesEdwards, Scene
@@ -72,7 +73,7 @@ def bench_model() -> ContactModel:
 
 def make_scene(particles, box, effects: Effects) -> Scene:
     d = particles.mean_diameter
-    rate = 1e-3 / d * math.sqrt(STRESS / particles.density)   # I = 1e-3
+    rate = shear_rate_for(1e-3, d, particles.density, STRESS)   # I = 1e-3
     return Scene(particles, bench_model(), box, effects=effects,
                  lees_edwards=LeesEdwards(rate))
 

@@ -1,4 +1,4 @@
-"""Study: what accuracy costs in time (issue 7).
+"""Study: what accuracy costs in time (docs/results.md section 12).
 
 ``python -m studies.accuracy_cost [--quick] [--out DIR] [--scheduler ADDRESS] [--only SECTIONS]``
 (options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
@@ -185,8 +185,11 @@ def _shear_leg(engine, transient, window, blocks, samples_per_block, snapshots=0
         sigma_blocks.append(record["sigma"])
         if block >= blocks - snapshots:
             t0 = time.perf_counter()
-            frames.append({"arrays": contact_arrays(engine),
-                           "box": engine.state.box.copy()})
+            state = engine.state
+            frames.append({"arrays": contact_arrays(engine), "origin": state.box_origin.copy(),
+                           "length": state.box_length.copy(),
+                           "le_offset": state.lees_edwards_offset,
+                           "le_velocity": state.lees_edwards_velocity})
             snap_seconds += time.perf_counter() - t0
     stats = _block_stats(tau_blocks, sigma_blocks)
     stats["coordination"] = float(engine.coordination())
@@ -393,8 +396,8 @@ def periodic_snapshot(frame: dict):
     (x images shifted by the cell width, y images by the height and the Lees-Edwards offset,
     moving with the image velocity), so that fields are exact up to the cell edges."""
     from homogenize.snapshot import Snapshot
-    a, box = frame["arrays"], frame["box"]
-    lx, ly, offset, image_velocity = box[2], box[3], box[6], box[7]
+    a = frame["arrays"]
+    (lx, ly), offset, image_velocity = frame["length"], frame["le_offset"], frame["le_velocity"]
     offset = (offset + 0.5 * lx) % lx - 0.5 * lx
     n = a["positions"].shape[0]
     shifts = [(i, j) for j in (-1, 0, 1) for i in (-2, -1, 0, 1, 2)]
@@ -420,19 +423,18 @@ def cg_sweep(frames, widths) -> tuple[list[dict], dict]:
     snaps = [periodic_snapshot(f) for f in frames]
     tiny = Grid(snaps[0].positions[0], (1e-9, 1e-9), (1, 1))
     coarse_grain(snaps[0], tiny, Gaussian(1e-7))   # compile or load the kernels untimed
-    boxes = [f["box"] for f in frames]
+    boxes = [(f["origin"], f["length"]) for f in frames]    # (x0, y0), (L_x, L_y) [m]
     d = 2.0 * float(np.mean(frames[0]["arrays"]["radii"]))
-    shape = tuple(max(int(round(boxes[-1][2 + a] / (0.25 * d))), 1) for a in range(2))
-    grids = [Grid((b[0], b[1]), (b[2] / shape[0], b[3] / shape[1]), shape) for b in boxes]
+    shape = tuple(max(int(round(boxes[-1][1][a] / (0.25 * d))), 1) for a in range(2))
+    grids = [Grid((lo[0], lo[1]), (size[0] / shape[0], size[1] / shape[1]), shape)
+             for lo, size in boxes]
+    cells = [Region((lo[0], lo[1]), (lo[0] + size[0], lo[1] + size[1])) for lo, size in boxes]
     t0 = time.perf_counter()
-    exact = np.mean([-contact_stress(s, Region((b[0], b[1]), (b[0] + b[2], b[1] + b[3])))[0, 1]
-                     for s, b in zip(snaps, boxes)])
+    exact = np.mean([-contact_stress(s, cell)[0, 1] for s, cell in zip(snaps, cells)])
     lw_seconds = time.perf_counter() - t0
-    per_snapshot = np.array([-contact_stress(s, Region((b[0], b[1]), (b[0] + b[2],
-                                                                      b[1] + b[3])))[0, 1]
-                             for s, b in zip(snaps, boxes)])
+    per_snapshot = np.array([-contact_stress(s, cell)[0, 1] for s, cell in zip(snaps, cells)])
     scatter = float(per_snapshot.std(ddof=1) / math.sqrt(len(snaps))) if len(snaps) > 1 else 0.0
-    min_length = min(min(b[2], b[3]) for b in boxes)
+    min_length = min(min(size[0], size[1]) for _, size in boxes)
     rows = []
     for factor in widths:
         width = factor * d

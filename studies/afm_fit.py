@@ -22,20 +22,23 @@ import numpy as np
 from micro.afm import PullOffData, fit_pull_off, load_sample, read_pull_off_csv
 from micro.afm.sample import TRUTH, sample_path
 from micro.cli import input_file, real, run
-from micro.contact import maximal_attraction
+from micro.contact import groups
 from studies.common import headline, output_folder, parser, write_json
 
 
 def bond_number(fit, sigma: float, diameter: float, thickness: float) -> dict:
-    """Granular Bond number Bo = |f_min| / (sigma d L_z) at the typical contact force
-    sigma d L_z of a 2D packing under the normal stress sigma [Pa] (DESIGN section 3)."""
-    typical_force = sigma * diameter * thickness
+    """Granular Bond number Bo = |f_min| / (sigma d L_z) of the fitted law at the typical contact
+    force sigma d L_z of a 2D packing under the normal stress sigma [Pa] (docs/physics.md
+    section 2): :func:`micro.contact.groups.bond_number`, the definition the scene audit gives
+    every DEM run too. ``f_min`` [N] < 0 is the maximal attraction there
+    (:func:`micro.contact.groups.pull_off`, with the fit's a12 when it has phi_f)."""
     params = fit.contact_parameters()
-    delta_max = (typical_force + params.f0) / params.k1
-    f_min = float(maximal_attraction(params, delta_max))
+    typical_force = groups.typical_contact_force(sigma, diameter, thickness)
+    f_min = -float(groups.pull_off(params, typical_force, fit.a12))
     return {"sigma": sigma, "diameter": diameter, "thickness": thickness,
             "typical_contact_force": typical_force, "f_min": f_min,
-            "bond_number": abs(f_min) / typical_force}
+            "bond_number": float(groups.bond_number(params, sigma, diameter, thickness,
+                                                    fit.a12))}
 
 
 def plot(fit, path, title):

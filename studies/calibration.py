@@ -5,7 +5,7 @@
 [--tolerance Z] [--seed S] [--fresh]`` (options, ranges and exit statuses: ``--help`` and
 ``docs/cli.md``)
 
-The inverse of the micro -> macro chain (issue 7, item 6): given a target yield locus at the
+The inverse of the micro -> macro chain (docs/results.md section 9): given a target yield locus at the
 consolidation stress sigma_pre = 3 kPa (default: the experimental TiO2 locus of the original
 study, phi_i = 26 deg, tau_c = 3.09 kPa), find micro parameters of Luding's law (k1 = 1e8,
 k2 = 2e8 N/m as in Table 1) and Coulomb friction that reproduce it, within a stated budget of
@@ -100,7 +100,7 @@ from scipy.optimize import lsq_linear
 
 from homogenize.yield_locus import YieldLocus, evaluate, save_json
 from micro.cli import integer, real, run
-from micro.contact import LudingParameters
+from micro.contact import LudingParameters, groups
 from micro.contact.presets import TABLE1, with_friction
 from micro.dem.engine import SimulationDiverged
 from micro.scenes.periodic_shear import periodic_shear_cell
@@ -118,7 +118,8 @@ FRACTIONS = (0.2, 0.4, 0.6, 0.8)                  # shear points, x sigma_pre
 # the linear cohesion law measured by studies.cohesion_vs_adhesion (200 discs, I = 1e-3)
 COHESION_SLOPE = 2.0e10                           # Pa/N
 COHESION_INTERCEPT = 96.0                         # Pa
-NOMINAL_AREA_FRACTION, NOMINAL_COORDINATION = 0.77, 3.25   # presheared cells there
+NOMINAL_AREA_FRACTION = groups.PRESHEARED_AREA_FRACTION   # 0.77, presheared cells there
+NOMINAL_COORDINATION = groups.PRESHEARED_COORDINATION     # 3.25
 PRIOR_PHI_PER_MU = 15.0                           # deg per unit mu (prior of the surrogate)
 SCALE = (1e-8, 0.1)                               # the search's units of (f0 [N], mu)
 BOUNDS = ((0.0, 4e-7), (0.05, 1.5))               # (f0 [N], mu)
@@ -332,14 +333,16 @@ def kappa_of(kc: float) -> float:
 def typical_contact_force(area_fraction=NOMINAL_AREA_FRACTION,
                           coordination=NOMINAL_COORDINATION, diameter=3e-6, thickness=3e-6,
                           sigma=SIGMA_PRE) -> float:
-    """F_N = pi sigma d L_z / (phi Z) [N]."""
-    return math.pi * sigma * diameter * thickness / (area_fraction * coordination)
+    """F_N = pi sigma d L_z / (phi Z) [N], the mean force per contact
+    (:func:`micro.contact.groups.mean_contact_force`; default phi, Z: the presheared cells)."""
+    return groups.mean_contact_force(sigma, diameter, thickness, area_fraction, coordination)
 
 
 def f_min_of(f0: float, kc: float, contact_force: float) -> float:
-    """|f_min| = (1 + kappa) f0 + kappa F_N [N]."""
-    kappa = kappa_of(kc)
-    return (1.0 + kappa) * f0 + kappa * contact_force
+    """|f_min| = (1 + kappa) f0 + kappa F_N [N] (Tomas' line of the constant-k2 law,
+    :func:`micro.contact.groups.pull_off`; :func:`degenerate_line` inverts it)."""
+    law = LudingParameters(k1=K1, k2=K2, kc=kc, f0=f0)
+    return groups.pull_off(law, contact_force, constant_k2=True)
 
 
 def degenerate_line(f_min: float, contact_force: float, kcs) -> list[dict]:

@@ -42,7 +42,7 @@ from scipy import stats
 
 from homogenize.yield_locus import evaluate
 from micro.cli import integer, run
-from micro.contact import ContactModel, FrictionParameters, LudingParameters
+from micro.contact import ContactModel, FrictionParameters, LudingParameters, groups
 from micro.dem.vtk import export
 from micro.scenes.periodic_shear import periodic_shear_cell
 from micro.scenes.yield_test import yield_test
@@ -95,8 +95,8 @@ def main(argv=None):
             phi = float(np.pi * np.sum(packing.radius**2)) / (width * height)
             d, lz = packing.mean_diameter, packing.thickness
             params = LudingParameters(k1=K1, k2=K2, kc=kc, f0=f0)
-            preload = np.pi * SIGMA_PRE * d * lz / (phi * coordination)
-            f_min = (1 + params.kappa) * f0 + params.kappa * preload
+            preload = groups.mean_contact_force(SIGMA_PRE, d, lz, phi, coordination)
+            f_min = groups.pull_off(params, preload, constant_k2=True)
             rumpf = np.tan(np.radians(locus.phi_lin)) * phi * coordination * f_min / (
                 np.pi * d * lz)
             rows.append({"kc": kc, "f0": f0, "kappa": params.kappa, "f_min": f_min,

@@ -1,4 +1,4 @@
-"""Study: what each DEM effect costs in the Jenike cell, and which effects matter (issue 7).
+"""Study: what each DEM effect costs in the Jenike cell, and which effects matter (docs/results.md section 12).
 
 ``python -m studies.effect_cost [--quick] [--out DIR] [--particles N] [--steps S] [--repeat R]``
 (options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
@@ -86,8 +86,7 @@ def continued_scene(scene, engine, effects: Effects):
                           velocity=s.velocity.copy(), angular_velocity=spin)
     walls = []
     for k, wall in enumerate(scene.walls):
-        extent = None if wall.extent is None else (float(s.wall_servo[k, 5]),
-                                                   float(s.wall_servo[k, 6]))
+        extent = None if wall.extent is None else tuple(float(e) for e in s.wall_ends[k])
         walls.append(dataclasses.replace(wall, offset=float(s.wall_offset[k]), extent=extent,
                                          length=wall.length))
     return scene.replace(particles=particles, walls=tuple(walls), effects=effects)

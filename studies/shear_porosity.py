@@ -8,8 +8,8 @@ Three packings, 2D porosity eps = 0.16, 0.18, 0.20, are consolidated in the 2D J
 (:mod:`micro.scenes.jenike`) under the lid stress sigma_N = 3 kPa and sheared at that lid stress
 with the Table 1 laws named by ``--presets`` (default "cohesive_kc8e8" and "hooke", i.e.
 Hooke + f0; ``--quick``: "cohesive_kc8e8" only), f0 = 5 nN, mu = 0.5. Stiffnesses are scaled
-to kappa_s = k1 / (sigma L_z) = 1e3 and the drive set by the inertial number I (DESIGN section
-5; the scaling record and the dimensionless groups are written). Defaults: 600 discs (cell about
+to kappa_s = k1 / (sigma L_z) = 1e3 and the drive set by the inertial number I (docs/physics.md
+section 7; the scaling record and the dimensionless groups are written). Defaults: 600 discs (cell about
 42 d wide, 14 d high), I = 1e-3, 4 d of travel; ``--quick``: 250 discs (27 d x 9 d),
 I = 2e-3, 2 d. SI units; the disc thickness L_z is the mean diameter d.
 
@@ -132,7 +132,6 @@ from micro.contact import table1_preset
 from micro.contact.presets import TABLE1
 from micro.dem.arrays import contact_arrays
 from micro.dem.engine import Engine
-from micro.dem.state import State
 from micro.dem.vtk import export
 from micro.scenes.jenike import (JenikeGeometry, consolidate, jenike_cell, jenike_measurements,
                                  set_drive)
@@ -189,14 +188,8 @@ def consolidation_scene(scene, mu: float):
 def with_fresh_history(arrays: dict, scene) -> Engine:
     """An engine of ``scene`` (the real law) continuing the state ``arrays`` of a temporary-law
     run, with delta_max = 0 for every pair and wall contact (virgin loading from here) and the
-    time step of ``scene``."""
-    arrays = dict(arrays)
-    arrays["delta_max"] = np.zeros(arrays["pair_i"].shape[0])
-    arrays["wall_delta_max"] = np.zeros(arrays["wall_i"].shape[0])
-    scalars = np.array(arrays["scalars"])
-    scalars[1] = scene.dt
-    arrays["scalars"] = scalars
-    return Engine(scene, state=State.from_arrays(scene, arrays))
+    time step of ``scene`` (:meth:`micro.dem.engine.Engine.from_arrays`, history "reset")."""
+    return Engine.from_arrays(scene, arrays, history="reset")
 
 
 def settle(engine, geometry: JenikeGeometry, tolerance: float = 2e-4):

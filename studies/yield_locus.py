@@ -17,7 +17,7 @@ simulation's result for the kc = 8e8 preset (phi_i = 20 deg, tau_c = 1.13 kPa).
 Conventions: 2D discs of thickness L_z = mean diameter (3 um); a stress is a force over
 (length x L_z). The original paper divides by "d_z" without stating it, so absolute stresses
 compare up to that convention. Stiffnesses are scaled to kappa_s = 1e3 and the rate set by the
-inertial number (DESIGN section 5; both recorded). Writes ``yield_locus.png``,
+inertial number (docs/physics.md section 7; both recorded). Writes ``yield_locus.png``,
 ``yield_locus.json`` (table + loci + scaling), ``yield_locus.h5`` (shear records) and
 ``yield_locus_<preset>_*.vtu`` (the presheared packing: particles and contact network).
 """

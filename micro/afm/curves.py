@@ -12,7 +12,7 @@ where the force jumps from zero to -f0) and F_contact the force there. The conta
 k1 is only resolved if k_cant is not much softer than k1: the overlap is the small difference of
 two large displacements.
 
-What each curve gives (Luding's law with constant adhesion, DESIGN section 4):
+What each curve gives (Luding's law with constant adhesion, docs/physics.md section 3):
 
 * k1: slope of the loading segment F = k1 delta - f0 (least-squares line over the contact part
   of the approach), with the intercept an estimate of -f0;

@@ -1,6 +1,6 @@
 """Fitting AFM pull-off data to the adhesion parameters f0 and kc of the Luding law.
 
-Model (DESIGN section 4). For the constant-k2 law the pull-off force against the preload is
+Model (docs/physics.md section 4). For the constant-k2 law the pull-off force against the preload is
 Tomas' line::
 
     |f_pull| = (1 + kappa) f0 + kappa F_N,   kappa = kc (k2 - k1) / (k1 (k2 + kc))

@@ -1,5 +1,5 @@
 """Contact laws: Luding's elasto-plastic adhesive normal law, Coulomb friction, rolling
-resistance, the time-step rule and the Table 1 presets. See DESIGN section 4."""
+resistance, the time-step rule and the Table 1 presets. See docs/physics.md sections 3-6."""
 
 from micro.contact.closed_form import (force_free_overlap, maximal_attraction, minimum_overlap,
                                        overlap_at_preload, pull_off_force)

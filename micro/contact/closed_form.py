@@ -97,3 +97,14 @@ def pull_off_force_unchecked(params: LudingParameters, preload, a12=None):
     """:func:`pull_off_force` without the preload check, for the fit's latent preloads (errors in
     both variables), which may step below 0 while the solver searches."""
     return -maximal_attraction(params, overlap_at_preload(params, preload, a12), a12)
+
+
+def tomas_pull_off(params: LudingParameters, preload):
+    """Tomas' line |f_pull| = (1 + kappa) f0 + kappa F_N [N] at the preload F_N >= 0 [N]
+    (scalar or array; a negative or NaN one raises ParameterError): the pull-off of the
+    constant-k2 law, evaluated on kappa. phi_f is ignored (no plastic flow limit, no a12), so
+    with phi_f given it is the small-preload line, not :func:`pull_off_force`."""
+    _non_negative_preload(preload)
+    if np.ndim(preload):
+        preload = np.asarray(preload, dtype=float)
+    return (1.0 + params.kappa) * params.f0 + params.kappa * preload

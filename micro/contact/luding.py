@@ -1,7 +1,7 @@
 """Luding's elasto-plastic adhesive normal contact law as numba-compilable scalar functions.
 
 Luding (2008), Granular Matter 10:235, "Cohesive, frictional powders: contact models for
-tension", with a constant adhesion f0 applied on all branches (DESIGN section 4). These are the
+tension", with a constant adhesion f0 applied on all branches (docs/physics.md section 3). These are the
 functions the DEM kernels call; :func:`micro.contact.path.normal_force_path` is the public
 reference built on them, so the DEM and the reference give the same numbers by construction.
 
@@ -109,7 +109,7 @@ def hysteretic_force(delta, delta_max, k1, k2_hat, kc, delta_max_star):
 def branch_stiffness(branch, delta_max, k1, k2_hat, delta_max_star):
     """Stiffness [N/m] that sets the dashpot on a branch: k1 on virgin loading, k2(delta_max) on
     un/reloading, on the adhesive branch (whose slope -kc is no restoring spring) and on the limit
-    line. Damping is never built from a force that includes adhesion (DESIGN section 4)."""
+    line. Damping is never built from a force that includes adhesion (docs/physics.md section 5)."""
     if branch == BRANCH_LOADING:
         return k1
     return unloading_stiffness(delta_max, k1, k2_hat, delta_max_star)

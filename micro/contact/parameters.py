@@ -127,7 +127,7 @@ class LudingParameters:
         return max(self.k1, self.k2, self.kc)
 
     def scaled(self, factor: float) -> "LudingParameters":
-        """All stiffnesses times ``factor`` and phi_f divided by it (DESIGN section 5).
+        """All stiffnesses times ``factor`` and phi_f divided by it (docs/physics.md section 7).
 
         kappa and f0 are unchanged, so the pull-off force against preload is preserved exactly;
         only overlaps change, by 1/factor, and the plastic flow limit stays at the same force.

@@ -1,4 +1,4 @@
-"""The time-step rule: dt <= t_c / N_c over the stiffest active branch (DESIGN section 4).
+"""The time-step rule: dt <= t_c / N_c over the stiffest active branch (docs/physics.md section 6).
 
 t_c = pi sqrt(m_eff / k_max) [s] is the half period of the stiffest undamped contact
 oscillation; damping only lengthens the real contact, so this is the conservative choice.
@@ -7,8 +7,7 @@ N_c = 50 steps per contact time by default.
 
 from __future__ import annotations
 
-import math
-
+from micro.contact import groups
 from micro.contact.parameters import ContactModel
 from micro.validation import ParameterError, positive
 
@@ -29,9 +28,8 @@ def effective_mass(mass_i: float, mass_j: float | None = None) -> float:
 
 
 def collision_time(effective_mass_kg: float, stiffness: float) -> float:
-    """t_c = pi sqrt(m_eff / k) [s]."""
-    return math.pi * math.sqrt(positive("effective_mass", effective_mass_kg)
-                               / positive("stiffness", stiffness))
+    """t_c = pi sqrt(m_eff / k) [s] (:func:`micro.contact.groups.collision_time`)."""
+    return groups.collision_time(effective_mass_kg, stiffness)
 
 
 def critical_time_step(model: ContactModel, effective_mass_kg: float, *,

@@ -22,10 +22,15 @@ import numpy as np
 
 from micro.contact.luding import BRANCH_NAMES, hysteretic_force, plastic_flow_limit
 from micro.dem.kernels import CODE_DONE, CODE_EXPLODED, CODE_REBUILD, step_kernel
+from micro.dem.layout import BoxEntry, Law, Scalar
 from micro.dem.neighbours import minimum_image
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.validation import ParameterError
+
+
+#: the ``history`` modes of :meth:`Engine.continue_with`
+CONTINUE_HISTORY = ("keep", "reset")
 
 
 class SimulationDiverged(RuntimeError):
@@ -103,9 +108,8 @@ class Engine:
         stiffness = max(contact.normal.k2, contact.normal.k1)
         thickness = self.scene.particles.thickness
         modulus = max(self.coordination(), 1.0) * phi * stiffness / (np.pi * thickness)
-        t_c = np.pi * np.sqrt(self.scene.min_effective_mass
-                              / contact.stiffest(2, self.scene.effects.rotation))
-        gain = le.control_interval * self.scene.dt / (le.relaxation_contacts * t_c)
+        gain = le.control_interval * self.scene.dt / (le.relaxation_contacts
+                                                      * self.scene.collision_time)
         strain = (sigma_yy - le.normal_stress) / modulus * gain
         cap = 0.01 * self.scene.particles.mean_diameter / s.box[3]
         strain = float(np.clip(strain, -cap, cap))
@@ -176,9 +180,10 @@ class Engine:
                                 "force": math.nan})
                 continue
             a12 = 2 * s.radius[i] * s.radius[j] / (s.radius[i] + s.radius[j])
-            star = plastic_flow_limit(law[0], law[1], law[4], a12)
+            star = plastic_flow_limit(law[Law.K1], law[Law.K2], law[Law.PHI_F], a12)
             dmax = float(s.delta_max[p]) if s.delta_max is not None else 0.0
-            f, _, branch = hysteretic_force(delta, dmax, law[0], law[1], law[2], star)
+            f, _, branch = hysteretic_force(delta, dmax, law[Law.K1], law[Law.K2], law[Law.KC],
+                                            star)
             out.append({"pair": (i, j), "overlap": float(delta),
                         "overlap_over_radius": float(delta / min(s.radius[i], s.radius[j])),
                         "branch": BRANCH_NAMES[int(branch)], "force": float(f)})
@@ -331,6 +336,57 @@ class Engine:
         from micro.dem.io import read_checkpoint
         scene, arrays, series = read_checkpoint(path)
         return cls(scene, threads=threads, state=State.from_arrays(scene, arrays)), series
+
+    # ---- continuing under a changed scene -------------------------------------------------
+    def continue_with(self, scene: Scene, history: str = "keep") -> "Engine":
+        """A new engine on ``scene`` (same particles and walls, e.g. another servo target,
+        shear rate or contact law) that carries this engine's current state; same thread
+        count; this engine is left as it is. Rules in :meth:`from_arrays`."""
+        return Engine.from_arrays(scene, self.state.arrays(), history=history,
+                                  threads=self.threads)
+
+    @classmethod
+    def from_arrays(cls, scene: Scene, arrays: dict, *, history: str = "keep",
+                    threads: int = 1) -> "Engine":
+        """An engine on ``scene`` continuing the state ``arrays`` (:meth:`State.arrays`, e.g.
+        of a run under another scene).
+
+        Carried from ``arrays``: positions, velocities, spins, forces, neighbour lists and
+        contact history, wall positions, velocities and extents, the box (current height and
+        Lees-Edwards offset), the clock and step, skin and explode fraction. From ``scene``:
+        the contact law, the servo table (so a new servo target takes effect), the time step
+        and the Lees-Edwards image velocity (its shear rate times the current height; 0
+        without Lees-Edwards).
+
+        ``history``: "keep" continues the contacts as they are; "reset" sets the plastic
+        memory delta_max of every pair and wall contact to 0 (virgin loading from here, e.g.
+        after a temporary law without plasticity); contact lists, tangential and rolling
+        springs are kept."""
+        if history not in CONTINUE_HISTORY:
+            raise ParameterError("history", history,
+                                 " or ".join(repr(mode) for mode in CONTINUE_HISTORY))
+        if not isinstance(scene, Scene):
+            raise ParameterError("scene", scene, "a Scene instance")
+        count = np.asarray(arrays["position"]).shape[0]
+        if count != scene.particles.count:
+            raise ParameterError("scene", scene, f"a scene of the state's {count} particles "
+                                 f"(it has {scene.particles.count})")
+        arrays = dict(arrays)
+        if history == "reset":
+            arrays["delta_max"] = np.zeros(np.asarray(arrays["pair_i"]).shape[0])
+            arrays["wall_delta_max"] = np.zeros(np.asarray(arrays["wall_i"]).shape[0])
+        try:
+            state = State.from_arrays(scene, arrays)
+        except KeyError as missing:
+            raise ParameterError("scene.effects", scene.effects,
+                                 f"effects whose arrays the state carries (it lacks "
+                                 f"{missing.args[0]}; history='reset' starts delta_max afresh)"
+                                 ) from None
+        state.scalars[Scalar.DT] = scene.dt
+        le = scene.lees_edwards
+        state.box[BoxEntry.LE_VELOCITY] = (0.0 if le is None
+                                           else le.shear_rate * state.box[BoxEntry.L_Y])
+        return cls(scene, threads=threads, state=state)
 
 
 def resume(path, threads: int = 1):

@@ -27,7 +27,8 @@ contacts, 0, 0]; record (P, 8) per pair = [f_n, f_tx, f_ty, branch, delta, f_hys
 wall_obs (W, 4) = [normal force on wall (compression +) N, sum of branch stiffness N/m,
 contacts, 0]; wrecord (Q, 8) like record; wall_servo (W, 7) = [servo active, F* N,
 alpha = dt / tau, max_speed m/s, finite, s_lo m, s_hi m] (columns 4-6: the current extent of a
-finite wall, advanced by the tangential wall velocity in the kernel).
+finite wall, advanced by the tangential wall velocity in the kernel). The entries of law, box,
+scalars and wall_servo are named in :mod:`micro.dem.layout`.
 """
 
 from __future__ import annotations
@@ -42,13 +43,14 @@ from numba import prange
 
 from micro.contact.luding import BRANCH_NONE
 from micro.dem.integrate import drift_range, kick_kick_drift_range, kick_range, wrap_range
+from micro.dem.layout import Law
 from micro.dem.neighbours import minimum_image
 from micro.dem.pair_law import contact_law
 from micro.jit import LAW_MODULES, law_source_version
 
 #: modules inlined into the step kernel: an edit of any of them must give a new cache entry
 KERNEL_MODULES = LAW_MODULES + ("micro.dem.neighbours", "micro.dem.integrate",
-                                "micro.dem.pair_law")
+                                "micro.dem.pair_law", "micro.dem.layout")
 
 # GNU OpenMP (numba's omp threading layer) spins a long time between parallel regions by
 # default; on a shared or oversubscribed machine the spinning thread steals the core from the
@@ -74,9 +76,9 @@ def contact_energy(f_hys, k_branch, law, friction, rolling, x0, x1, r0, r1):
     (+ k_r |xi_r|^2 / 2), for the observables."""
     energy = 0.5 * f_hys * f_hys / k_branch
     if friction:
-        energy += 0.5 * law[6] * (x0 * x0 + x1 * x1)
+        energy += 0.5 * law[Law.K_T] * (x0 * x0 + x1 * x1)
     if rolling:
-        energy += 0.5 * law[10] * (r0 * r0 + r1 * r1)
+        energy += 0.5 * law[Law.K_R] * (r0 * r0 + r1 * r1)
     return energy
 
 
@@ -278,7 +280,7 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
 
 
 @inline
-def servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, k1, dt):
+def servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, dt):
     """Stress-controlled walls: v_n = alpha (F* - F) / (k_wall dt) = (F* - F) / (k_wall tau),
     |v_n| <= max_speed, with k_wall the summed branch stiffness of the wall's contacts; without
     contacts the wall approaches at max_speed; wall_servo columns 0-3 are [active, F* (N),
@@ -305,7 +307,7 @@ def servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, k1, dt):
 
 
 @inline
-def _after_drift(s, tmax, tbad, nt, n_walls, wall_velocity, wall_normal, wall_offset, wall_disp,
+def _after_drift(tmax, tbad, nt, n_walls, wall_velocity, wall_normal, wall_offset, wall_disp,
                  wall_servo, box, scalars, dt, skin):
     """Serial part after a drift: explosion check, wall and Lees-Edwards motion, clock, and the
     rebuild criterion. Returns a kernel code (CODE_DONE meaning: go on) and a particle.
@@ -382,7 +384,7 @@ def _make_step(source_version: int, parallel: bool):
                             wrap_range(lo, hi, position, velocity, box)
                             tmax[t] = md
                             tbad[t] = bad
-                    code, bad = _after_drift(s, tmax, tbad, nt, n_walls, wall_velocity,
+                    code, bad = _after_drift(tmax, tbad, nt, n_walls, wall_velocity,
                                              wall_normal, wall_offset, wall_disp, wall_servo,
                                              box, scalars, dt, skin)
                     if code != CODE_DONE:
@@ -430,7 +432,7 @@ def _make_step(source_version: int, parallel: bool):
                                     wdmax, wxi, wxir, wall_normal, wall_offset, wall_velocity,
                                     wall_servo, law, dt, fbuf[0], None, wall_force, wall_obs,
                                     obs, wrecord, observe, SOURCE)
-                    servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, law[0], dt)
+                    servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, dt)
                 fuse = s < nsteps - 1
                 for t in prange(nt):
                     lo = n * t // nt
@@ -477,7 +479,7 @@ def _make_step(source_version: int, parallel: bool):
                     wrap_range(0, n, position, velocity, box)
                     tmax[0] = md
                     tbad[0] = bad
-                code, bad = _after_drift(s, tmax, tbad, 1, n_walls, wall_velocity, wall_normal,
+                code, bad = _after_drift(tmax, tbad, 1, n_walls, wall_velocity, wall_normal,
                                          wall_offset, wall_disp, wall_servo, box, scalars, dt,
                                          skin)
                 if code != CODE_DONE:
@@ -505,7 +507,7 @@ def _make_step(source_version: int, parallel: bool):
                 wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, wxi,
                             wxir, wall_normal, wall_offset, wall_velocity, wall_servo, law, dt,
                             force, torque, wall_force, wall_obs, obs, wrecord, observe, SOURCE)
-                servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, law[0], dt)
+                servo_update(wall_normal, wall_velocity, wall_servo, wall_obs, dt)
             counters[0] += 1
             # ---- second half kick (fused with the next step's drift unless last) ---------
             if s < nsteps - 1:

@@ -6,7 +6,7 @@ validates itself on construction (:class:`micro.validation.ParameterError` names
 parameter, its value and the allowed range) and can audit its own effects
 (:meth:`Scene.audit`).
 
-Conventions (DESIGN section 3): 2D discs of out-of-plane thickness ``thickness`` (L_z, default
+Conventions (docs/physics.md sections 1 and 2): 2D discs of out-of-plane thickness ``thickness`` (L_z, default
 the mean diameter), mass m = rho pi r^2 L_z, moment of inertia I = m r^2 / 2; positions have
 shape (n, dim) so that 3D spheres use the same layout (only dim = 2 kernels exist so far).
 Compression is positive; the contact normal n points from j to i.
@@ -22,9 +22,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from micro.contact import groups
 from micro.contact.parameters import (ContactModel, FrictionParameters, LudingParameters,
                                       RollingParameters)
 from micro.contact.timestep import DEFAULT_STEPS_PER_CONTACT, check_time_step, critical_time_step
+from micro.dem.layout import LAW_SIZE, Law
 from micro.validation import (ParameterError, finite, finite_array, in_range, non_negative,
                               positive)
 
@@ -396,6 +398,44 @@ class LeesEdwards:
 
 
 # ---------------------------------------------------------------------------------------------
+def kernel_contact_model(contact: ContactModel, effects: Effects) -> ContactModel:
+    """``contact`` as the kernels see it after applying ``effects``: adhesion off sets
+    f0 = kc = 0, plasticity off sets k2 = k1 (and phi_f = None), damping off sets every
+    restitution to 1, friction / rolling off drop that sub-model (as does a missing one). The
+    other fields, ``stiffness_scale`` included, are kept (``dataclasses.replace``)."""
+    n = contact.normal
+    normal = dataclasses.replace(
+        n, k2=n.k2 if effects.plasticity else n.k1,
+        kc=n.kc if effects.adhesion else 0.0, f0=n.f0 if effects.adhesion else 0.0,
+        phi_f=n.phi_f if (effects.plasticity and n.plastic) else None,
+        restitution=n.restitution if effects.damping else 1.0)
+    friction = rolling = None
+    if effects.friction and contact.friction is not None:
+        friction = dataclasses.replace(
+            contact.friction,
+            restitution=contact.friction.restitution if effects.damping else 1.0)
+    if effects.rolling and contact.rolling is not None:
+        rolling = dataclasses.replace(
+            contact.rolling, restitution=contact.rolling.restitution if effects.damping else 1.0)
+    return ContactModel(normal, friction, rolling)
+
+
+def _lightest_pair_mass(particles: Particles) -> float:
+    """m_eff = m_1 m_2 / (m_1 + m_2) [kg] of the two lightest particles (one: its mass)."""
+    m = np.sort(particles.mass)
+    return float(m[0] * m[1] / (m[0] + m[1])) if m.size > 1 else float(m[0])
+
+
+def contact_time(particles: Particles, kernel_contact: ContactModel, rotation: bool) -> float:
+    """t_c = pi sqrt(m_eff / k_max) [s] (:func:`micro.contact.groups.collision_time`) of the
+    lightest pair of ``particles`` and the stiffest active branch k_max of ``kernel_contact``
+    (a model with the effects applied, :func:`kernel_contact_model`; 2D, with the rotational
+    factor when ``rotation``). :attr:`Scene.collision_time` without building a Scene."""
+    return groups.collision_time(_lightest_pair_mass(particles),
+                                 kernel_contact.stiffest(2, rotation))
+
+
+# ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class Scene:
     """One DEM run, validated on construction.
@@ -450,6 +490,8 @@ class Scene:
         if eff.rolling and self.contact.rolling is None:
             raise ParameterError("effects.rolling", True,
                                  "False unless contact.rolling (RollingParameters) is given")
+        # not a field (to_dict, replace and eq see none); a replaced Scene rebuilds it
+        object.__setattr__(self, "_kernel_contact", kernel_contact_model(self.contact, eff))
         walls = tuple(self.walls)
         for index, wall in enumerate(walls):
             if not isinstance(wall, Wall):
@@ -520,28 +562,19 @@ class Scene:
     @property
     def min_effective_mass(self) -> float:
         """m_eff of the two lightest particles [kg] (a wall contact gives m_i, which is larger)."""
-        m = np.sort(self.particles.mass)
-        return float(m[0] * m[1] / (m[0] + m[1])) if m.size > 1 else float(m[0])
+        return _lightest_pair_mass(self.particles)
 
     @property
     def kernel_contact(self) -> ContactModel:
-        """The contact model as the kernel sees it after applying the effects."""
-        eff = self.effects
-        n = self.contact.normal
-        normal = LudingParameters(
-            k1=n.k1, k2=n.k2 if eff.plasticity else n.k1,
-            kc=n.kc if eff.adhesion else 0.0, f0=n.f0 if eff.adhesion else 0.0,
-            phi_f=n.phi_f if (eff.plasticity and n.plastic) else None,
-            restitution=n.restitution if eff.damping else 1.0)
-        friction = rolling = None
-        if eff.friction:
-            f = self.contact.friction
-            friction = FrictionParameters(f.mu_s, f.k_t, f.mu_d,
-                                          f.restitution if eff.damping else 1.0)
-        if eff.rolling:
-            r = self.contact.rolling
-            rolling = RollingParameters(r.mu_r, r.k_r, r.restitution if eff.damping else 1.0)
-        return ContactModel(normal, friction, rolling)
+        """The contact model as the kernel sees it after applying the effects
+        (:func:`kernel_contact_model`, built once in ``__post_init__``)."""
+        return self._kernel_contact
+
+    @property
+    def collision_time(self) -> float:
+        """t_c = pi sqrt(m_eff / k_max) [s] of the lightest pair and the stiffest active branch
+        (:func:`contact_time`): the time unit of the servos and of the time-step rule."""
+        return contact_time(self.particles, self.kernel_contact, self.effects.rotation)
 
     @property
     def critical_time_step(self) -> float:
@@ -552,16 +585,19 @@ class Scene:
 
     def law_vector(self) -> np.ndarray:
         """Kernel parameters: k1, k2, kc, f0, phi_f, zeta_n, k_t, mu_s, mu_d, zeta_t, k_r, mu_r,
-        zeta_r (SI; phi_f = 0 for constant k2; zeros for absent sub-models)."""
+        zeta_r (SI; phi_f = 0 for constant k2; zeros for absent sub-models), indexed by
+        :class:`micro.dem.layout.Law`."""
         c = self.kernel_contact
         n = c.normal
-        out = np.zeros(13)
-        out[:6] = (n.k1, n.k2, n.kc, n.f0, n.phi_f_code(), n.damping_ratio)
+        out = np.zeros(LAW_SIZE)
+        out[[Law.K1, Law.K2, Law.KC, Law.F0, Law.PHI_F, Law.ZETA_N]] = (
+            n.k1, n.k2, n.kc, n.f0, n.phi_f_code(), n.damping_ratio)
         if c.friction is not None:
-            out[6:10] = (c.friction.k_t, c.friction.mu_s, c.friction.mu_d,
-                         c.friction.damping_ratio)
+            out[[Law.K_T, Law.MU_S, Law.MU_D, Law.ZETA_T]] = (
+                c.friction.k_t, c.friction.mu_s, c.friction.mu_d, c.friction.damping_ratio)
         if c.rolling is not None:
-            out[10:13] = (c.rolling.k_r, c.rolling.mu_r, c.rolling.damping_ratio)
+            out[[Law.K_R, Law.MU_R, Law.ZETA_R]] = (c.rolling.k_r, c.rolling.mu_r,
+                                                    c.rolling.damping_ratio)
         return out
 
     def wall_length(self, index: int) -> float:
@@ -586,7 +622,8 @@ class Scene:
         (constant-k2 formula |f_pull| = (1 + kappa) f0 + kappa F), granular Bond number
         Bo = |f_pull| / (sigma d L_z) (same number), gravity Bond number |f_pull| / (m g),
         stiffness number kappa_s = k1 / (sigma L_z) and inertial number
-        I = gamma_dot d sqrt(rho / sigma). Returns a dict with the numbers and the list of
+        I = gamma_dot d sqrt(rho / sigma) (each from :mod:`micro.contact.groups`; a given
+        ``shear_rate`` must be >= 0). Returns a dict with the numbers and the list of
         warnings (also issued as :class:`AuditWarning` when ``warn``).
 
         The packing (the scene's particle positions, minimum image, no Lees-Edwards offset) is
@@ -609,16 +646,18 @@ class Scene:
         m = float(p.mass.mean())
         g = math.hypot(*self.gravity)
         n = self.contact.normal
-        force = sigma * d * p.thickness
-        f_pull = (1.0 + n.kappa) * n.f0 + n.kappa * force
+        force = groups.typical_contact_force(sigma, d, p.thickness)
+        f_pull = groups.pull_off(n, force, constant_k2=True)
+        bond = groups.bond_number(n, sigma, d, p.thickness, constant_k2=True) if force > 0 \
+            else math.inf
         out = {"stress": sigma, "typical_contact_force": force,
                "gravity_ratio": m * g / force if force > 0 else math.inf,
-               "adhesion_ratio": f_pull / force if force > 0 else math.inf,
-               "bond_number": f_pull / force if force > 0 else math.inf,
+               "adhesion_ratio": bond, "bond_number": bond,
                "gravity_bond_number": f_pull / (m * g) if g > 0 else math.inf,
-               "stiffness_number": n.k1 / (sigma * p.thickness) if sigma > 0 else math.inf,
-               "inertial_number": shear_rate * d * math.sqrt(p.density / sigma) if sigma > 0
-               else math.inf,
+               "stiffness_number": groups.stiffness_number(n.k1, sigma, p.thickness)
+               if sigma > 0 else math.inf,
+               "inertial_number": groups.inertial_number(shear_rate, d, p.density, sigma)
+               if sigma > 0 else math.inf,
                "dt": self.dt, "critical_time_step": self.critical_time_step}
         notes = []
         eff = self.effects

@@ -23,6 +23,12 @@ wall_servo           (W, 7)              per wall: [servo active, F* N, dt/tau, 
 checkpointed; the servo columns are rebuilt from the scene, so a scene with a new servo target
 can continue a state).
 
+The packed kernel arrays ``law``, ``box``, ``scalars`` and ``wall_servo`` are laid out in
+:mod:`micro.dem.layout`; code outside :mod:`micro.dem` reads them through named views
+(``dt``, ``box_origin``, ``box_length``, ``lees_edwards_offset``, ``lees_edwards_velocity``,
+``servo_active``, ``servo_target``, ``servo_max_speed``, ``wall_ends``) and changes a servo with
+:meth:`State.set_servo_target` / :meth:`State.release_servo`.
+
 :meth:`State.arrays` / :meth:`State.from_arrays` give a flat dict for checkpoints; together with
 the scene it is everything needed to continue a run bit-identically.
 """
@@ -31,6 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from micro.dem.layout import BoxEntry, Scalar, ServoColumn
 from micro.dem.neighbours import (build_pairs, build_wall_pairs, carry_history, match_keys)
 from micro.dem.scene import Scene
 
@@ -38,7 +45,12 @@ from micro.dem.scene import Scene
 PAIR_HISTORY = {"delta_max": "plasticity", "spring": "friction", "rolling_spring": "rolling"}
 WALL_HISTORY = {"wall_delta_max": "plasticity", "wall_spring": "friction",
                 "wall_rolling_spring": "rolling"}
-ROTATION_ARRAYS = ("omega", "torque", "angle")
+
+
+def _read_only(view: np.ndarray) -> np.ndarray:
+    """``view`` with writing switched off (the array it views stays writable)."""
+    view.flags.writeable = False
+    return view
 
 
 class State:
@@ -86,8 +98,7 @@ class State:
                 self.wall_servo[k, 4:7] = (1.0, w.extent[0], w.extent[1])
         for k, w in enumerate(walls):
             if w.servo is not None:
-                t_c = np.pi * np.sqrt(scene.min_effective_mass
-                                      / scene.kernel_contact.stiffest(2, eff.rotation))
+                t_c = scene.collision_time
                 vmax = w.servo.max_speed or 1e-3 * p.mean_diameter / t_c
                 alpha = scene.dt / (w.servo.relaxation_contacts * t_c)   # = dt / tau
                 target = w.servo.stress * scene.wall_length(k) * p.thickness
@@ -191,6 +202,67 @@ class State:
     @property
     def time(self) -> float:
         return float(self.scalars[0])
+
+    # ---- named views of the packed kernel arrays (layouts: micro.dem.layout) ---------------
+    @property
+    def dt(self) -> float:
+        """The time step of the run [s] (``scalars[Scalar.DT]``)."""
+        return float(self.scalars[Scalar.DT])
+
+    @property
+    def box_origin(self) -> np.ndarray:
+        """Lower corner (x, y) of the box [m]: a read-only view of ``box``."""
+        return _read_only(self.box[BoxEntry.LO_X:BoxEntry.LO_Y + 1])
+
+    @property
+    def box_length(self) -> np.ndarray:
+        """Current box lengths (L_x, L_y) [m] (the Lees-Edwards height control rescales L_y):
+        a read-only view of ``box``."""
+        return _read_only(self.box[BoxEntry.L_X:BoxEntry.L_Y + 1])
+
+    @property
+    def lees_edwards_offset(self) -> float:
+        """Current x shift of the upper periodic image, in [0, L_x) [m] (0 without
+        Lees-Edwards)."""
+        return float(self.box[BoxEntry.LE_OFFSET])
+
+    @property
+    def lees_edwards_velocity(self) -> float:
+        """x velocity of the upper periodic image, gamma_dot L_y [m/s] (0 without
+        Lees-Edwards)."""
+        return float(self.box[BoxEntry.LE_VELOCITY])
+
+    @property
+    def servo_active(self) -> np.ndarray:
+        """Per wall: True while the wall is stress-controlled (read-only copy)."""
+        return self.wall_servo[:, ServoColumn.ACTIVE] != 0.0
+
+    @property
+    def servo_target(self) -> np.ndarray:
+        """Per wall: the servo target force F* = sigma L L_z [N] (0 for a wall without servo):
+        a read-only view of ``wall_servo``; set it with :meth:`set_servo_target`."""
+        return _read_only(self.wall_servo[:, ServoColumn.TARGET])
+
+    @property
+    def servo_max_speed(self) -> np.ndarray:
+        """Per wall: the servo's speed limit [m/s] (0 for a wall without servo): a read-only
+        view of ``wall_servo``."""
+        return _read_only(self.wall_servo[:, ServoColumn.MAX_SPEED])
+
+    @property
+    def wall_ends(self) -> np.ndarray:
+        """Per wall: the current extent [s_lo, s_hi] of a finite wall along t = (-n_y, n_x)
+        [m] (zeros for an infinite wall): a read-only view of ``wall_servo``."""
+        return _read_only(self.wall_servo[:, ServoColumn.S_LO:ServoColumn.S_HI + 1])
+
+    def set_servo_target(self, wall: int, force: float) -> None:
+        """Aim the servo of ``wall`` at the force ``force`` [N] from the next step on."""
+        self.wall_servo[wall, ServoColumn.TARGET] = force
+
+    def release_servo(self, wall: int) -> None:
+        """Switch the servo of ``wall`` off: from the next step on it keeps its current velocity
+        (or whatever ``wall_velocity`` is set to)."""
+        self.wall_servo[wall, ServoColumn.ACTIVE] = 0.0
 
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy [J] (velocities as stored: under

@@ -25,7 +25,7 @@
   of a doubly periodic cell: images across y are shifted by +-offset(t) = +-gamma_dot L_y t in
   x and move with +-gamma_dot L_y (:func:`micro.dem.integrate.wrap_range`).
 
-This module offers the Python-side helpers for building common wall sets.
+This module offers the Python-side wall builder :func:`segment` (a finite wall).
 """
 
 from __future__ import annotations
@@ -34,21 +34,6 @@ import numpy as np
 
 from micro.dem.scene import Servo, Wall
 from micro.validation import ParameterError
-
-
-def shear_cell_walls(bottom: float, top: float, *, lid_stress: float | None = None,
-                     bottom_velocity=(0.0, 0.0), top_velocity=(0.0, 0.0)) -> tuple:
-    """A bottom wall at y = ``bottom`` (normal +y) and a lid at y = ``top`` (normal -y) [m];
-    with ``lid_stress`` [Pa] the lid is stress-controlled. Velocities [m/s] are prescribed
-    (tangential parts shear the cell)."""
-    lid = Wall((0.0, -1.0), -float(top), velocity=tuple(top_velocity),
-               servo=None if lid_stress is None else Servo(lid_stress))
-    return (Wall((0.0, 1.0), float(bottom), velocity=tuple(bottom_velocity)), lid)
-
-
-def wall_position(wall_normal: np.ndarray, wall_offset: np.ndarray) -> np.ndarray:
-    """A point on each wall line, offset * n [m] (rows)."""
-    return wall_normal * wall_offset[:, None]
 
 
 def segment(normal, start, end, *, velocity=(0.0, 0.0), servo: Servo | None = None,

@@ -93,7 +93,7 @@ def compress(box: BiaxialBox, strain: float, *, samples: int = 100,
     engine = engine or consolidate(box)
     s = engine.state
     lz = box.scene.particles.thickness
-    s.wall_servo[TOP, 0] = 0.0  # servo off: the top wall now moves at the prescribed velocity
+    s.release_servo(TOP)  # servo off: the top wall now moves at the prescribed velocity
     s.wall_velocity[TOP] = (0.0, -box.axial_velocity)
     height_0 = -s.wall_offset[TOP] - s.wall_offset[BOTTOM]
     width_0 = -s.wall_offset[RIGHT] - s.wall_offset[LEFT]
@@ -103,7 +103,7 @@ def compress(box: BiaxialBox, strain: float, *, samples: int = 100,
     for _ in range(max(1, steps // chunk)):
         height = -s.wall_offset[TOP] - s.wall_offset[BOTTOM]
         for k in (LEFT, RIGHT):  # servo target follows the current height
-            s.wall_servo[k, 1] = box.sigma_3 * height * lz
+            s.set_servo_target(k, box.sigma_3 * height * lz)
         engine.advance(chunk, observe=False)
         height = -s.wall_offset[TOP] - s.wall_offset[BOTTOM]
         width = -s.wall_offset[RIGHT] - s.wall_offset[LEFT]

@@ -29,7 +29,7 @@ squeezed out through the open gap corners): the top face of the lower ring's rig
 displacements 0 <= u <= W.
 
 Drive rate: the target inertial number I = gamma_dot d sqrt(rho / sigma) sets gamma_dot
-(:func:`micro.scenes.scaling.shear_rate_for`); the assumption is that the shear localises in a
+(:func:`micro.contact.groups.shear_rate_for`); the assumption is that the shear localises in a
 zone of height h_s = min(10 d, H) (``shear_zone_diameters``; a small cell shears over all of
 its height), so v = gamma_dot h_s [m/s]. The :class:`~micro.scenes.scaling.Scaling` record
 carries v as ``lab_velocity`` (the same rate over a shear zone of the same height; ASTM D6128
@@ -54,12 +54,11 @@ from micro.contact.parameters import ContactModel
 from micro.dem.engine import Engine
 from micro.dem.neighbours import build_pairs
 from micro.dem.packing import _push_apart, random_packing
+from micro.contact.groups import inertial_number, shear_rate_for, stiffness_number
 from micro.dem.scene import (TIO2_DENSITY, AuditWarning, Box, Effects, Particles, Scene, Servo,
-                             SizeDistribution, Wall)
-from micro.dem.state import State
+                             SizeDistribution, Wall, contact_time, kernel_contact_model)
 from micro.dem.walls import segment
-from micro.scenes.scaling import (Scaling, inertial_number, scale_for_shear, shear_rate_for,
-                                  stiffness_number, steps_per_unit_strain)
+from micro.scenes.scaling import Scaling, scale_for_shear, steps_per_unit_strain
 from micro.validation import ParameterError, finite, in_range, positive
 
 #: filled height / cell diameter of the ASTM D6128 standard cell (about 35 mm / 95 mm)
@@ -250,11 +249,8 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     y_gap = 0.5 * height
     y_top = y_gap + 2.0 * height
     lid_y = float(np.max(position[:, 1] + packing.radius))     # the lid rests on the top disc
-    # the servo's approach speed lid_speed d / t_c (t_c from the scene, as in State)
-    probe = Scene(particles, scaled, Box((-width, -height), (3 * width, y_top), (False, False)),
-                  effects=effects)
-    t_c = math.pi * math.sqrt(probe.min_effective_mass
-                              / probe.kernel_contact.stiffest(2, effects.rotation))
+    # the servo's approach speed lid_speed d / t_c (the scene's t_c, as in State)
+    t_c = contact_time(particles, kernel_contact_model(scaled, effects), effects.rotation)
     servo = Servo(sigma, relaxation_contacts=relaxation_contacts, max_speed=lid_speed * d / t_c)
     walls = _walls(width, y_gap, y_top, lid_y, drive, servo, rim=width)
     scene = Scene(particles, scaled, Box((-width, -height), (3.0 * width, y_top),
@@ -287,9 +283,7 @@ def with_lid_stress(engine: Engine, geometry: JenikeGeometry, sigma: float) -> E
     walls = list(scene.walls)
     walls[geometry.lid] = dataclasses.replace(lid, servo=dataclasses.replace(lid.servo,
                                                                              stress=sigma))
-    new_scene = scene.replace(walls=tuple(walls))
-    return Engine(new_scene, threads=engine.threads,
-                  state=State.from_arrays(new_scene, engine.state.arrays()))
+    return engine.continue_with(scene.replace(walls=tuple(walls)))
 
 
 def jenike_measurements(engine, geometry: JenikeGeometry) -> JenikeReading:

@@ -20,7 +20,6 @@ from micro.contact.parameters import ContactModel
 from micro.dem.engine import Engine
 from micro.dem.packing import random_packing
 from micro.dem.scene import Effects, LeesEdwards, Scene
-from micro.dem.state import State
 from micro.scenes.scaling import Scaling, scale_for_shear
 from micro.validation import ParameterError, in_range, positive
 
@@ -77,9 +76,7 @@ def with_normal_stress(engine: Engine, sigma: float, shear_rate: float | None = 
                         relaxation_contacts=le.relaxation_contacts,
                         control_interval=le.control_interval)
     new_scene = scene.replace(contact=contact or scene.contact, dt=scene.dt, lees_edwards=servo)
-    state = State.from_arrays(new_scene, engine.state.arrays())
-    state.box[7] = rate * state.box[3]  # the Lees-Edwards image velocity of the new rate
-    return Engine(new_scene, threads=engine.threads, state=state)
+    return engine.continue_with(new_scene)   # the image velocity follows the new rate
 
 
 def shear_record(series: list[dict], shear_rate: float) -> dict:

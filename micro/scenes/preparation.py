@@ -1,4 +1,4 @@
-"""Packing preparation to a target 2D porosity at a target normal stress (issue: shear tests).
+"""Packing preparation to a target 2D porosity at a target normal stress (docs/physics.md section 8).
 
 Rule (reproducible from a seed): a random disc gas (area fraction ``start_area_fraction``,
 overlaps removed) is consolidated uniaxially in the stress-controlled periodic cell (Lees-
@@ -12,7 +12,7 @@ then the real contact law is restored and the packing relaxed at sigma. The poro
 the coordination number are reported; a target outside what mu_prep in [0, mu_max] reaches is a
 clear error that names the reachable range.
 
-2D porosity eps = 1 - sum(pi r^2) / (L_x L_y) (DESIGN section 6).
+2D porosity eps = 1 - sum(pi r^2) / (L_x L_y) (docs/physics.md section 2).
 """
 
 from __future__ import annotations
@@ -45,7 +45,8 @@ class PreparedPacking:
 def porosity_of(engine: Engine) -> float:
     """eps = 1 - sum(pi r^2) / (L_x L_y) of a periodic cell [-]."""
     state = engine.state
-    return 1.0 - float(np.pi * np.sum(state.radius**2)) / float(state.box[2] * state.box[3])
+    lx, ly = state.box_length
+    return 1.0 - float(np.pi * np.sum(state.radius**2)) / float(lx * ly)
 
 
 def _consolidate(cell: ShearCell, mu: float, contact_times: float) -> Engine:

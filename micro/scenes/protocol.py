@@ -1,5 +1,5 @@
 """The shear-test protocol's decisions, as pure functions of measured time series
-(ASTM D6128 / D6773 logic; DESIGN section 6).
+(ASTM D6128 / D6773 logic; docs/physics.md section 8).
 
 Steady state (preshear): over the last ``window`` of shear strain, the shear stress tau has
 reached steady state when both

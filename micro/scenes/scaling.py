@@ -1,4 +1,4 @@
-"""Honest scaling of a shear-cell scene (DESIGN section 5, "Time scales").
+"""Honest scaling of a shear-cell scene (docs/physics.md section 7).
 
 With the real TiO2 parameters (d = 3 um, rho = 4000 kg/m^3, k up to 8e8 N/m, sigma = 3 kPa) a
 quasi-static shear needs billions of time steps per unit strain: the number of steps per unit
@@ -22,31 +22,19 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+from micro.contact.groups import inertial_number, shear_rate_for, stiffness_number
 from micro.contact.parameters import ContactModel
 from micro.validation import in_range, positive
 
-
-def stiffness_number(k1: float, sigma: float, thickness: float) -> float:
-    """kappa_s = k1 / (sigma L_z) [-] (2D; typical overlap / diameter ~ 1 / kappa_s)."""
-    return positive("k1", k1) / (positive("sigma", sigma) * positive("thickness", thickness))
-
-
-def inertial_number(shear_rate: float, diameter: float, density: float, sigma: float) -> float:
-    """I = gamma_dot d sqrt(rho / sigma) [-]."""
-    return positive("shear_rate", shear_rate) * positive("diameter", diameter) * math.sqrt(
-        positive("density", density) / positive("sigma", sigma))
-
-
-def shear_rate_for(inertial: float, diameter: float, density: float, sigma: float) -> float:
-    """gamma_dot [1/s] that gives the inertial number ``inertial``."""
-    return positive("inertial_number", inertial) / (
-        positive("diameter", diameter) * math.sqrt(positive("density", density)
-                                                   / positive("sigma", sigma)))
+# kappa_s = k1 / (sigma L_z), I = gamma_dot d sqrt(rho / sigma) and its inverse are owned by
+# micro.contact.groups; imported here for the scaling's callers
+__all__ = ["Scaling", "inertial_number", "scale_for_shear", "shear_rate_for",
+           "steps_per_unit_strain", "stiffness_number"]
 
 
 def steps_per_unit_strain(kappa_s: float, inertial: float, steps_per_contact: float = 50.0,
                           shape_factor: float = 1.0) -> float:
-    """N_c sqrt(kappa_s) / (pi I) time steps per unit shear strain (DESIGN section 5).
+    """N_c sqrt(kappa_s) / (pi I) time steps per unit shear strain (docs/physics.md section 7).
 
     ``shape_factor`` absorbs the O(1) factor sqrt(m/(rho d^2 L_z)) of the real disc mass."""
     return steps_per_contact * math.sqrt(kappa_s) / (math.pi * inertial) * shape_factor
@@ -59,7 +47,7 @@ class Scaling:
     stiffness_factor s [-]; kappa_s_physical, kappa_s [-]; inertial_number I [-];
     shear_rate [1/s]; shear_band_height [m] (for the lab-rate equivalent);
     lab_velocity [m/s]: the wall velocity that gives the same shear rate over the band height;
-    steps_per_unit_strain [-]: the estimate N_c sqrt(kappa_s) / (pi I) of DESIGN section 5; the
+    steps_per_unit_strain [-]: the estimate N_c sqrt(kappa_s) / (pi I) of docs/physics.md section 7; the
     real count 1 / (gamma_dot dt) of a disc packing at t_c / 50 is about 2.7 times larger
     (measured 1.36e5 against 5.0e4 at kappa_s = 1e3, I = 1e-2), because t_c uses the smallest
     effective mass and the stiffest branch.

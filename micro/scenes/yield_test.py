@@ -1,5 +1,5 @@
 """The shear-test protocol on a periodic shear cell: preshear to steady state, then shear
-points at reduced normal stress, in parallel (ASTM D6128 / D6773 logic, DESIGN section 6).
+points at reduced normal stress, in parallel (ASTM D6128 / D6773 logic, docs/physics.md section 8).
 
 1. Preshear at sigma_pre: shear in chunks of ``chunk_strain`` until tau reaches steady state by
    the rule of :func:`micro.scenes.protocol.steady_state` (relative drift and half-difference

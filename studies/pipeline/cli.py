@@ -71,7 +71,8 @@ from studies.common import (add_executor_options, executor_for, headline, output
                             write_json)
 from studies.pipeline import report
 from studies.pipeline.runs import point_run, preshear_run, warm_up
-from studies.pipeline.uncertainty import parameter_sets, typical_contact_force
+from studies.pipeline.uncertainty import (NOMINAL_AREA_FRACTION, NOMINAL_COORDINATION,
+                                          parameter_sets, typical_contact_force)
 from studies.run_store import RunStore, code_version, progress_bar, run_all
 
 SIGMA_PRE = 3e3      # Pa
@@ -249,10 +250,10 @@ def _fields(chain, out):
     snapshot = Snapshot(**contact_arrays(engine))
     d = scene.particles.mean_diameter
     width = 0.5 * d
-    box = engine.state.box
+    (x0, y0), (lx, ly) = engine.state.box_origin, engine.state.box_length
     margin = 3.0 * width
-    grid = Grid.from_bounds((box[0] + margin, box[1] + margin),
-                            (box[0] + box[2] - margin, box[1] + box[3] - margin), 0.25 * d)
+    grid = Grid.from_bounds((x0 + margin, y0 + margin),
+                            (x0 + lx - margin, y0 + ly - margin), 0.25 * d)
     fields = coarse_grain(snapshot, grid, Gaussian(width))
     write_vtk(fields, out / "fields.vti")
     write_hdf5(fields, out / "fields.h5")
@@ -428,12 +429,16 @@ def main(argv=None):
         "mode": mode.name, "mode_note": mode.note,
         "status": "complete" if not failures else "complete with failures",
         "failures": failures, "data_warnings": data_warnings,
+        # Bo = |f_min|(sigma d L_z) / (sigma d L_z) of the fitted law at sigma_pre: the one
+        # definition (micro.contact.groups.bond_number) the report's DEM table also shows, there
+        # for each set's law at each run's measured stress and packing (the scene audit)
         "afm": {"source": source, "source_name": Path(source).name, "fit": fit.to_dict(),
                 "bond": bond_number(fit, SIGMA_PRE, DIAMETER, DIAMETER)},
         "uncertainty": {"typical_contact_force": force, "method": (
             "Sets: the central fit and the two points of the fit's 95 % confidence ellipse "
             "whose pull-off force at the typical contact force F_N = pi sigma_pre d L_z / "
-            "(phi Z) (phi = 0.82, Z = 4) is lowest and highest (delta method, z = 1.96)"
+            f"(phi Z) (phi = {NOMINAL_AREA_FRACTION:g}, Z = {NOMINAL_COORDINATION:g}) is lowest "
+            "and highest (delta method, z = 1.96)"
             + ("; plus two conjugate sets of unchanged pull-off." if mode.conjugate else ".")),
             "sets": [s.to_dict() for s in sets]},
         "chains": [{"set": c["set"], "locus": c["locus"], "error": c["error"],

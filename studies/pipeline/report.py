@@ -5,11 +5,13 @@ from __future__ import annotations
 import base64
 import html
 import math
-import re
+import mimetypes
 from pathlib import Path
+from urllib.parse import unquote
 
 import matplotlib.pyplot as plt
 import numpy as np
+from markdown_it import MarkdownIt
 
 from homogenize.fabric import anisotropy
 from micro.contact import LudingParameters, normal_force_path, overlap_at_preload
@@ -273,47 +275,31 @@ def markdown(results: dict, figures: dict, folder: Path) -> str:
 
 
 def html_page(text: str, folder: Path) -> str:
-    """A self-contained HTML page of the Markdown ``text`` (headings, tables, lists,
-    paragraphs, images embedded as base64 PNG; an image that is not in ``folder`` is named as
-    missing)."""
-    out, table = [], []
+    """A self-contained HTML page of the Markdown ``text``, rendered by markdown-it-py
+    (CommonMark plus tables; raw HTML in the text is escaped, not passed through).
 
-    def inline(line):
-        line = html.escape(line)
-        line = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", line)
-        return re.sub(r"`(.+?)`", r"<code>\1</code>", line)
+    Every image is embedded as a base64 data URI (``data:image/png;base64,...`` for PNG), so
+    the page needs no other file; an image whose file is not in ``folder`` becomes the text
+    "Missing figure: <code>NAME</code> was not produced." (a paragraph of its own when the
+    image stood alone on its line, as the report's figures do)."""
+    folder = Path(folder)
+    parser = MarkdownIt("commonmark", {"html": False}).enable("table")
 
-    def flush():
-        if table:
-            rows = [r for r in table if not set(r.replace("|", "").strip()) <= set("-")]
-            cells = [[c.strip() for c in r.strip().strip("|").split("|")] for r in rows]
-            out.append("<table>" + "".join(
-                "<tr>" + "".join(f"<{'th' if k == 0 else 'td'}>{inline(c)}</{'th' if k == 0 else 'td'}>"
-                                 for c in row) + "</tr>" for k, row in enumerate(cells)) + "</table>")
-            table.clear()
+    def image(renderer, tokens, index, options, env):
+        token = tokens[index]
+        name = unquote(str(token.attrGet("src") or ""))
+        path = folder / name
+        if not name or "://" in name or not path.is_file():
+            return f"Missing figure: <code>{html.escape(name)}</code> was not produced."
+        mime = mimetypes.guess_type(path.name)[0] or "application/octet-stream"
+        data = base64.b64encode(path.read_bytes()).decode("ascii")
+        alt = renderer.renderInlineAsText(token.children or [], options, env)
+        return (f'<img alt="{html.escape(alt)}" src="data:{mime};base64,{data}" '
+                f'style="max-width:100%">')
 
-    for line in text.splitlines():
-        if line.startswith("|"):
-            table.append(line)
-            continue
-        flush()
-        image = re.match(r"!\[(.*)\]\((.*)\)", line)
-        if image and not (folder / image.group(2)).exists():
-            out.append(f"<p><b>Missing figure</b>: <code>{html.escape(image.group(2))}</code> "
-                       f"was not produced.</p>")
-        elif image:
-            data = base64.b64encode((folder / image.group(2)).read_bytes()).decode()
-            out.append(f'<img alt="{html.escape(image.group(1))}" '
-                       f'src="data:image/png;base64,{data}" style="max-width:100%">')
-        elif line.startswith("#"):
-            level = len(line) - len(line.lstrip("#"))
-            out.append(f"<h{level}>{inline(line[level:].strip())}</h{level}>")
-        elif line.startswith("* "):
-            out.append(f"<li>{inline(line[2:])}</li>")
-        elif line.strip():
-            out.append(f"<p>{inline(line)}</p>")
-    flush()
+    parser.add_render_rule("image", image)
+    body = parser.render(text)
     style = ("body{font-family:sans-serif;max-width:60em;margin:auto}table{border-collapse:collapse}"
              "td,th{border:1px solid #999;padding:2px 6px;font-size:90%}")
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Pipeline report</title>"
-            f"<style>{style}</style></head><body>\n" + "\n".join(out) + "\n</body></html>\n")
+            f"<style>{style}</style></head><body>\n" + body + "</body></html>\n")

@@ -33,12 +33,9 @@ import numpy as np
 from scipy import stats
 
 from micro.afm.fit import kappa_limit, kc_from_kappa
-from micro.contact import LudingParameters, pull_off_force
+from micro.contact import LudingParameters, groups
+from micro.contact.groups import NOMINAL_AREA_FRACTION, NOMINAL_COORDINATION
 from micro.validation import ParameterError, positive
-
-#: nominal area fraction and coordination for the typical contact force (direction only)
-NOMINAL_AREA_FRACTION = 0.82
-NOMINAL_COORDINATION = 4.0
 
 
 @dataclass(frozen=True)
@@ -59,14 +56,14 @@ class ParameterSet:
 def typical_contact_force(sigma: float, diameter: float, thickness: float,
                           area_fraction: float = NOMINAL_AREA_FRACTION,
                           coordination: float = NOMINAL_COORDINATION) -> float:
-    """F_N = pi sigma d L_z / (phi Z) [N]."""
-    return math.pi * positive("sigma", sigma) * positive("diameter", diameter) \
-        * positive("thickness", thickness) / (area_fraction * coordination)
+    """F_N = pi sigma d L_z / (phi Z) [N]: the mean force per contact
+    (:func:`micro.contact.groups.mean_contact_force`; nominal phi = 0.82, Z = 4 there)."""
+    return groups.mean_contact_force(sigma, diameter, thickness, area_fraction, coordination)
 
 
 def _pull_off(k1, k2, f0, kc, force, phi_f, a12):
     law = LudingParameters(k1=k1, k2=k2, kc=kc, f0=f0, phi_f=phi_f)
-    return float(pull_off_force(law, force, a12))
+    return float(groups.pull_off(law, force, a12))
 
 
 def _fitted_coordinates(fit):

@@ -38,7 +38,7 @@ def test_love_weber_stress_of_a_static_packing_balances_the_wall_forces():
     arrays = contact_arrays(engine)
     snapshot = Snapshot(**arrays)
     s = engine.state
-    lx = float(s.box[2])
+    lx = float(s.box_length[0])
     height = float(-s.wall_offset[1] - s.wall_offset[0])  # lid at y = -offset, bottom at offset
     region = ParticleSet(np.ones(s.count, bool), lx * height)
     stress = love_weber_stress(snapshot, region).total

@@ -1,4 +1,4 @@
-"""Yield locus against independent calculations (DESIGN section 6, physics-sources section 3).
+"""Yield locus against independent calculations (docs/physics.md section 9).
 
 Tolerances: a locus built from exact points is recovered to round-off. The least-squares
 line and the quadratic for the circle centre each lose a few digits to cancellation
@@ -100,7 +100,7 @@ def test_preshear_on_locus_double_root():
 
 
 def test_design_example_root_choice():
-    """physics-sources 3.4 example: c = 1, phi = 30, P = (10, 6.47). The circle through P has
+    """docs/physics.md section 9 example: c = 1, phi = 30, P = (10, 6.47). The circle through P has
     sigma_T = 8.26 < 10 (chosen) and 11.74 > 10 (rejected); the source quotes 18.28 / 25.19 for
     sigma_1, which our exact roots (checked with numpy.roots) give as 18.2595 / 25.2046."""
     pts = [(s, 1 + s / math.sqrt(3)) for s in (2.0, 5.0, 8.0)]

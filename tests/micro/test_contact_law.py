@@ -1,4 +1,4 @@
-"""Verification of Luding's normal law against its closed forms (DESIGN section 4)."""
+"""Verification of Luding's normal law against its closed forms (docs/physics.md sections 3 and 4)."""
 
 import math
 
@@ -96,7 +96,7 @@ def test_pull_off_constant_k2_is_tomas_line():
 
 
 def test_pull_off_saturates_past_plastic_flow_limit():
-    # numbers of physics-sources.md 2.4 (its a12 is the reduced radius 0.5 um -> ours 1 um)
+    # the worked example of docs/physics.md section 4 (a reduced radius of 0.5 um: a12 = 1 um)
     params = LudingParameters(k1=1e3, k2=5e3, kc=1e3, f0=5e-6, phi_f=0.05)
     a12 = 1e-6
     star = params.plastic_flow_limit(a12)
@@ -116,7 +116,7 @@ def test_pull_off_saturates_past_plastic_flow_limit():
 
 
 def test_saturated_value_from_physics_sources():
-    """physics-sources.md 2.4: k1 = 1e3, k2_hat = 5e3, kc = 1e3 N/m, reduced radius 0.5 um,
+    """docs/physics.md section 4: k1 = 1e3, k2_hat = 5e3, kc = 1e3 N/m, reduced radius 0.5 um,
     phi_f = 0.05, f0 = 5 uN saturate at 4.667e-5 N (a12 here is twice the reduced radius)."""
     params = LudingParameters(k1=1e3, k2=5e3, kc=1e3, f0=5e-6, phi_f=0.05)
     assert float(pull_off_force(params, 1.0, 1e-6)) == pytest.approx(4.667e-5, rel=1e-3, abs=0)

@@ -8,6 +8,7 @@ import pytest
 from dem_helpers import sheared_packing
 from micro.contact import ContactModel, FrictionParameters, LudingParameters, RollingParameters
 from micro.dem.engine import Engine
+from micro.dem.layout import Law
 from micro.dem.scene import Effects
 
 BASE = ContactModel(LudingParameters(k1=100.0, k2=200.0, kc=100.0, f0=2e-8, restitution=0.5),
@@ -90,8 +91,10 @@ def test_effect_off_leaves_no_state_arrays():
                  "wall_rolling_spring"):
         assert getattr(s, name) is None, name
     assert engine._tbuf is None
-    assert np.all(s.law[[2, 3, 5, 6, 7, 8, 9, 10, 11, 12]] == 0.0)   # kc, f0, dashpots, ...
-    assert s.law[1] == s.law[0]                                      # plasticity off: k2 = k1
+    off = [Law.KC, Law.F0, Law.ZETA_N, Law.K_T, Law.MU_S, Law.MU_D, Law.ZETA_T, Law.K_R,
+           Law.MU_R, Law.ZETA_R]
+    assert np.all(s.law[off] == 0.0)        # no adhesion, damping, friction or rolling
+    assert s.law[Law.K2] == s.law[Law.K1]   # plasticity off: k2 = k1
     on = _run(ALL_ON, BASE, (0.0, -9.81), steps=10).state
     for name in ("delta_max", "spring", "rolling_spring", "omega", "torque", "angle"):
         assert getattr(on, name) is not None, name

@@ -82,7 +82,7 @@ def test_lid_servo_on_stiff_packing_is_stable():
     lid0 = -engine.state.wall_offset[1]
     _stable(engine, 12000, chunks=6)
     s = engine.state
-    assert abs(s.wall_velocity[1, 1]) <= s.wall_servo[1, 3] * (1 + 1e-12)
+    assert abs(s.wall_velocity[1, 1]) <= s.servo_max_speed[1] * (1 + 1e-12)
     assert abs(-s.wall_offset[1] - lid0) < 0.01 * scene.particles.mean_diameter
 
 

@@ -1,4 +1,4 @@
-"""Honest scaling: the numbers of DESIGN section 5 and the force-level invariance."""
+"""Honest scaling: the numbers of docs/physics.md section 7 and the force-level invariance."""
 
 import math
 

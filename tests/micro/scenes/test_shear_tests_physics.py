@@ -1,4 +1,4 @@
-"""Physics checks of the shear cells (issue 4): the periodic cell's steady friction does not
+"""Physics checks of the shear cells (docs/results.md section 4): the periodic cell's steady friction does not
 depend on the rate, the periodic and the Jenike cell agree on it, and the Jenike cell survives
 a strongly cohesive packing sheared far below its preshear stress.
 
@@ -185,7 +185,7 @@ def test_with_lid_stress_continues_the_run_and_sets_the_new_target():
     same.advance(500)
     assert np.array_equal(engine.state.position, same.state.position)
     assert np.array_equal(engine.state.wall_offset, same.state.wall_offset)
-    target = low.state.wall_servo[geometry.lid, 1]
+    target = low.state.servo_target[geometry.lid]
     assert target == pytest.approx(300.0 * geometry.width * geometry.thickness, rel=1e-12)
     assert low.state.step == 300 and low.scene.dt == scene.dt
 
