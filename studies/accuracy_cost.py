@@ -54,10 +54,12 @@ below N_c = 12.5, so the sweep keeps the control period in contact times fixed
 Wall time of a DEM row: the task's own time (packing, scene, every step and every measurement)
 without the kernel's first call (compile or cache load, a one-off per process); CPU time of the
 worker process too. The tasks run as independent, picklable module-level functions of plain
-data (:func:`dem_task`, :func:`fem_task`) through a ``concurrent.futures`` executor: a
-``ProcessPoolExecutor(max_workers=2)`` or, with ``--scheduler ADDRESS``, a
-``dask.distributed.Client(ADDRESS).get_executor()``. The DEM is deterministic for a seed, so
-both give the same numbers (tested).
+data (:func:`dem_task`, :func:`fem_task`; :func:`run_specs` makes their
+:class:`studies.runner.RunSpec` s) through :meth:`studies.runner.Runner.map`, the FEM runs and then the DEM runs most expensive
+first (:func:`run_cost`), on a process pool (``--workers``, default 2) or, with ``--scheduler
+ADDRESS``, a ``dask.distributed`` cluster. Nothing is stored: every run is computed, since its
+time is what the study measures. The DEM is deterministic for a seed, so both executors give
+the same numbers (tested).
 
 Coarse graining (:func:`homogenize.coarse_grain.coarse_grain`, Gaussian kernel cut at 3 w, grid
 spacing d/4): on the snapshots that the base run of the time-step sweep takes at the end of its
@@ -93,7 +95,6 @@ import json
 import math
 import sys
 import time
-from concurrent.futures import Executor
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -102,8 +103,8 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from micro.cli import input_file, one_line, run
 from micro.validation import InputError
-from studies.common import (add_executor_options, executor_for, headline, output_folder, parser,
-                            write_json)
+from studies.runner import (Runner, RunSpec, add_run_options, by_mode, headline, output_folder,
+                            parser, write_json)
 
 MODEL = "cohesive_kc8e8"
 SIGMA = 3e3                     # Pa
@@ -286,13 +287,16 @@ def fem_task(params: dict) -> dict:
 
 
 # ----------------------------------------------------------------------------- running
-def run_tasks(function, params_list, executor: Executor, cost=None) -> list[dict]:
-    """Submit ``function(params)`` for every entry (most expensive first when ``cost`` is
-    given) and return the results in the order of ``params_list``."""
-    order = sorted(range(len(params_list)),
-                   key=lambda k: -cost(params_list[k]) if cost else k)
-    futures = {k: executor.submit(function, params_list[k]) for k in order}
-    return [futures[k].result() for k in range(len(params_list))]
+def run_specs(dem_params: list[dict], fem_params: list[dict] = ()) -> list[RunSpec]:
+    """The runs of the study: the FEM runs (``fem_task``), then the DEM runs (``dem_task``)."""
+    return ([RunSpec("fem", fem_task, p) for p in fem_params]
+            + [RunSpec("dem", dem_task, p) for p in dem_params])
+
+
+def run_cost(spec: RunSpec) -> float:
+    """The submission order of :meth:`studies.runner.Runner.map`: the FEM runs first (they are
+    short), then the DEM runs by :func:`estimated_cost`, most expensive first."""
+    return math.inf if spec.kind == "fem" else estimated_cost(spec.params)
 
 
 def _key(params: dict) -> tuple:
@@ -695,7 +699,7 @@ def load_saved(path) -> dict:
 def _arguments(argv):
     arguments = parser("python -m studies.accuracy_cost", __doc__.splitlines()[0],
                        "results/accuracy_cost")
-    add_executor_options(arguments)
+    add_run_options(arguments)
     arguments.add_argument("--only", type=section_list, default=None,
                            help="comma list of sections to run, of " + ",".join(SECTIONS)
                                 + " (default: all)")
@@ -719,7 +723,7 @@ def main(argv=None):
         text, _ = render(saved, output_folder(options.out), COSTS[options.cost])
         print(text)
         return {"rerendered": str(options.from_json)}
-    mode = "quick" if options.quick else "full"
+    mode = by_mode(options, "full", "quick")
     only = options.only
     start = time.perf_counter()
     tasks, layout = plan(mode, only)
@@ -729,10 +733,9 @@ def main(argv=None):
     print(f"{mode} mode: {len(tasks)} DEM runs, about {budget:.2e} particle-steps "
           f"(about {budget / 2e7 / 60:.0f} min on two cores at 10 M particle-steps/s), "
           f"{len(fem_params)} FEM runs", flush=True)
-    with executor_for(options.scheduler, options.workers) as executor:
-        fem_futures = [executor.submit(fem_task, p) for p in fem_params]
-        dem = run_tasks(dem_task, tasks, executor, cost=estimated_cost)
-        fem = [f.result() for f in fem_futures]
+    with Runner.from_options(options, progress="runs") as runner:
+        done = runner.map(run_specs(tasks, fem_params), cost=run_cost)
+    fem, dem = done[:len(fem_params)], done[len(fem_params):]
     rows_by_sweep, infos = {}, {}
     base = BASE_QUICK if mode == "quick" else BASE_FULL
     for name, parameter, values, overrides, cohesion in layout["_sweeps"]:

@@ -23,7 +23,7 @@ from micro.afm import PullOffData, fit_pull_off, load_sample, read_pull_off_csv
 from micro.afm.sample import TRUTH, sample_path
 from micro.cli import input_file, real, run
 from micro.contact import groups
-from studies.common import headline, output_folder, parser, write_json
+from studies.runner import by_mode, headline, output_folder, parser, write_json
 
 
 def bond_number(fit, sigma: float, diameter: float, thickness: float) -> dict:
@@ -140,7 +140,7 @@ def main(argv=None):
     if options.ignore_sigma:
         data = PullOffData(data.preload, data.pull_off)
     fit = fit_pull_off(data, None, options.k1, options.k2, phi_f=options.phi_f, a12=options.a12,
-                       bootstrap_replicates=500 if options.quick else 2000)
+                       bootstrap_replicates=by_mode(options, 2000, 500))
     out = output_folder(options.out)   # only now: the data were read and the fit worked
     result = {"source": source, "fit": fit.to_dict(),
               "bond": bond_number(fit, options.sigma, options.diameter, options.diameter)}

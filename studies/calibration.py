@@ -61,14 +61,15 @@ wider intervals and looks closer: the plain misses in Pa and deg are reported be
 Each evaluation is one yield locus on the periodic shear cell as in ``studies.yield_locus``:
 default 200 discs, kappa_s = 1e3, I = 1e-3, one packing seed for all evaluations (common random
 numbers: the differences between evaluations are free of packing-to-packing scatter),
-preshear to steady state at sigma_pre, shear points at 0.2, 0.4, 0.6, 0.8 sigma_pre run in
-parallel through the executor (``--workers``, ``--scheduler``; ``studies.common``),
-the locus by :func:`homogenize.yield_locus.evaluate` where it is a valid Mohr-Coulomb locus
-(c >= 0, phi_lin > 0); c, phi_lin and their t intervals come from the same least-squares line
-(which the search needs even where evaluate declines a locus). Every finished evaluation
-(failed ones too, with their error) is stored in ``OUT/runs`` (:class:`studies.run_store.RunStore`,
-spec = every input), and the search is deterministic given the stored results, so a rerun
-resumes where it stopped and repeats the same path. ``--quick``: 100 discs at I = 1e-2,
+preshear to steady state at sigma_pre, then the shear points at 0.2, 0.4, 0.6, 0.8 sigma_pre
+in parallel (the runs of :mod:`studies.pipeline.runs` through :class:`studies.runner.Runner`:
+``--workers``, ``--scheduler``), the locus by :func:`homogenize.yield_locus.evaluate` where it
+is a valid Mohr-Coulomb locus (c >= 0, phi_lin > 0); c, phi_lin and their t intervals come from
+the same least-squares line (which the search needs even where evaluate declines a locus).
+Every finished run (a failed one too, with its reason) is stored in ``OUT/runs`` (keyed by
+every input and the code hash; ``--fresh`` deletes them first), and the search is
+deterministic given the stored results, so a rerun resumes where it stopped and repeats the
+same path. ``--quick``: 100 discs at I = 1e-2,
 failure strain 0.2, budget 4 (under two minutes after compilation; a much noisier locus).
 
 Reach. On a Jenike locus the preshear point ends the locus, so the target needs a steady
@@ -87,7 +88,6 @@ format where valid). The last printed line is a JSON object with the headline nu
 from __future__ import annotations
 
 import math
-import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -101,14 +101,11 @@ from scipy.optimize import lsq_linear
 from homogenize.yield_locus import YieldLocus, evaluate, save_json
 from micro.cli import integer, real, run
 from micro.contact import LudingParameters, groups
-from micro.contact.presets import TABLE1, with_friction
-from micro.dem.engine import SimulationDiverged
-from micro.scenes.periodic_shear import periodic_shear_cell
-from micro.scenes.yield_test import yield_test
+from micro.contact.presets import TABLE1
 from micro.validation import ParameterError
-from studies.common import (add_executor_options, executor_for, headline, output_folder, parser,
-                            write_json)
-from studies.run_store import RunStore, package_version
+from studies.pipeline.runs import cell_of, preshear_spec, yield_runs
+from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder,
+                            package_version, parser, write_json)
 
 SIGMA_PRE = 3e3                                   # Pa
 K1, K2 = 1e8, 2e8                                 # N/m, Table 1 (cohesive laws)
@@ -369,7 +366,7 @@ def prior_jacobian(kc: float) -> tuple:
 
 # ----------------------------------------------------------------------------- DEM evaluation
 def evaluation_spec(f0: float, mu: float, *, kc: float, mode: Mode, seed: int) -> dict:
-    """Every input of one evaluation (the RunStore key)."""
+    """Every input of one evaluation (recorded with its row; its runs are keyed by them)."""
     return {"k1": K1, "k2": K2, "kc": float(kc), "f0": float(f0), "mu": float(mu),
             "restitution": 0.5, "particles": mode.particles, "seed": int(seed),
             "inertial": mode.inertial, "kappa_s": 1e3, "sigma_pre": SIGMA_PRE,
@@ -378,41 +375,48 @@ def evaluation_spec(f0: float, mu: float, *, kc: float, mode: Mode, seed: int) -
             "version": package_version()}
 
 
-def run_evaluation(spec: dict, pool) -> dict:
-    """One yield locus of ``spec`` (preshear here, shear points through ``pool``), as plain
-    data; a preshear without steady state or a diverged run is returned with its error."""
-    start = time.perf_counter()
-    law = LudingParameters(k1=spec["k1"], k2=spec["k2"], kc=spec["kc"], f0=spec["f0"],
-                           restitution=spec["restitution"])
-    cell = periodic_shear_cell(with_friction(law, mu=spec["mu"]), sigma=spec["sigma_pre"],
-                               particles=spec["particles"], seed=spec["seed"],
-                               kappa_s=spec["kappa_s"], inertial=spec["inertial"])
-    try:
-        test = yield_test(cell, [f * spec["sigma_pre"] for f in spec["fractions"]],
-                          executor=pool, failure_strain=spec["failure_strain"],
-                          samples=spec["samples"], smoothing=spec["smoothing"],
-                          drop=spec["drop"], max_strain=spec["max_strain"])
-    except (ParameterError, SimulationDiverged) as error:
-        return {"error": f"{type(error).__name__}: {error}",
-                "wall_seconds": time.perf_counter() - start}
-    record = test.preshear_record
+def _preshear_of(spec: dict):
+    return preshear_spec(k1=spec["k1"], k2=spec["k2"], kc=spec["kc"], f0=spec["f0"],
+                         mu=spec["mu"], restitution=spec["restitution"],
+                         particles=spec["particles"], seed=spec["seed"],
+                         inertial=spec["inertial"], kappa_s=spec["kappa_s"],
+                         sigma_pre=spec["sigma_pre"], max_strain=spec["max_strain"])
+
+
+def run_evaluation(spec: dict, runner: Runner) -> dict:
+    """One yield locus of ``spec`` (its preshear, then its shear points, through ``runner``:
+    stored runs reused), as plain data; a preshear without steady state or a diverged run is
+    returned with its error. The seconds are those of the runs in their workers (the points
+    summed)."""
+    pre_spec = _preshear_of(spec)
+    [test] = yield_runs(runner, [pre_spec], spec["fractions"], spec["failure_strain"],
+                        samples=spec["samples"], smoothing=spec["smoothing"], drop=spec["drop"])
+    seconds = test.preshear_seconds + test.points_seconds
+    failed = next((run["failed"] for run in (test.pre, *test.points) if "failed" in run), None)
+    if failed is not None:
+        return {"error": failed, "wall_seconds": seconds}
+    record = test.record
     late = record["strain"] >= 0.5 * record["strain"][-1]
     coordination = float(record["coordination"][late].mean())
+    cell = cell_of(pre_spec.params)
     packing = cell.scene.particles
     area_fraction = float(np.pi * np.sum(packing.radius**2)) / (
         float(cell.scene.box.length[0]) * float(record["height"][-1]))
     force = typical_contact_force(area_fraction, coordination, packing.mean_diameter,
                                   packing.thickness, spec["sigma_pre"])
+    points = test.points
     return {"error": "", "preshear": list(test.preshear), "steady_strain": test.steady_strain,
-            "sigma": np.array([p.sigma for p in test.points]),
-            "tau": np.array([p.tau for p in test.points]),
-            "target_sigma": np.array([p.target_sigma for p in test.points]),
-            "failure_strain_at": np.array([p.strain for p in test.points]),
-            "kind": [p.kind for p in test.points], "area_fraction": area_fraction,
+            "sigma": np.array([p["sigma"] for p in points]),
+            "tau": np.array([p["tau"] for p in points]),
+            "target_sigma": np.array([p["target_sigma"] for p in points]),
+            "failure_strain_at": np.array([p["strain"] for p in points]),
+            "kind": [p["kind"] for p in points], "area_fraction": area_fraction,
             "coordination": coordination, "contact_force": force,
-            "kappa": law.kappa, "f_min": f_min_of(spec["f0"], spec["kc"], force),
+            "kappa": LudingParameters(k1=spec["k1"], k2=spec["k2"], kc=spec["kc"], f0=spec["f0"],
+                                      restitution=spec["restitution"]).kappa,
+            "f_min": f_min_of(spec["f0"], spec["kc"], force),
             "preshear_seconds": test.preshear_seconds, "points_seconds": test.points_seconds,
-            "wall_seconds": time.perf_counter() - start, "scaling": test.scaling}
+            "wall_seconds": seconds, "scaling": test.pre["scaling"]}
 
 
 def line_locus(sigma, tau, confidence: float = 0.95) -> dict:
@@ -625,20 +629,14 @@ def _arguments(argv):
                            help="stop at this distance [DEM 95 %% intervals] (default: 1)")
     arguments.add_argument("--seed", type=integer(0), default=1,
                            help="packing seed (all loci)")
-    arguments.add_argument("--fresh", action="store_true",
-                           help="delete the stored loci in OUT/runs first")
-    add_executor_options(arguments)
+    add_run_options(arguments, store=True)
     return arguments.parse_args(argv)
 
 
 def main(argv=None):
     options = _arguments(argv)
-    mode = MODES["quick" if options.quick else "default"]
+    mode = by_mode(options, MODES["default"], MODES["quick"])
     budget = mode.budget if options.budget is None else options.budget
-    out = output_folder(options.out)
-    if options.fresh and (out / "runs").exists():
-        shutil.rmtree(out / "runs")
-    store = RunStore(out / "runs")
     target = (float(options.target_cohesion), float(options.target_phi))
     kc = float(options.kc)
     problem = Problem(target=target, prior_jacobian=prior_jacobian(kc),
@@ -647,19 +645,16 @@ def main(argv=None):
     start = time.perf_counter()
     records = []
 
-    with executor_for(options.scheduler, options.workers) as pool:
+    with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
+        out = output_folder(options.out)
+
         def response(x):
             spec = evaluation_spec(x[0], x[1], kc=kc, mode=mode, seed=options.seed)
-            result = store.load("evaluation", spec)
-            reused = result is not None
-            if result is None:
-                store.save("evaluation", spec, run_evaluation(spec, pool))
-                store.computed += 1
-                result = store.load("evaluation", spec)
-            else:
-                store.reused += 1
+            computed = runner.computed
+            result = run_evaluation(spec, runner)
             observation, line = observation_of(x, result)
-            records.append({"spec": spec, "result": result, "line": line, "reused": reused})
+            records.append({"spec": spec, "result": result, "line": line,
+                            "reused": runner.computed == computed})
             return observation
 
         outcome = search(response, start_x, problem, budget)
@@ -728,7 +723,8 @@ def main(argv=None):
                       "solution": {"f0": solution[0], "mu": solution[1],
                                    "predicted_cohesion": predicted[0],
                                    "predicted_phi_lin": predicted[1]}},
-        "wall_seconds": wall, "computed": store.computed, "reused": store.reused,
+        "wall_seconds": wall, "computed": sum(not r["reused"] for r in rows),
+        "reused": sum(r["reused"] for r in rows),
         "dem_seconds": sum(r["wall_seconds"] for r in rows),
     }
     write_json(out / "calibration.json", payload)

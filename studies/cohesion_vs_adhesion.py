@@ -1,13 +1,15 @@
 """Study: macroscopic cohesion against the maximal microscopic attraction |f_min|.
 
-``python -m studies.cohesion_vs_adhesion [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS]``
-(options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
+``python -m studies.cohesion_vs_adhesion [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS]
+[--fresh]`` (options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 
 The original study's key finding: the macroscopic cohesion tau_c follows the maximal
 microscopic attraction f_min. Here kc (0 ... 8e8 N/m at k1 = 1e8, k2 = 2e8 N/m) and f0
 (2 ... 10 nN) are varied; for each law one yield locus at sigma_pre = 3 kPa on the periodic
-shear cell (as in ``studies.yield_locus``) gives tau_c (the locus' cohesion) with its interval,
-and the fitted line tau_c = a + b |f_min| is reported with its interval.
+shear cell (as in ``studies.yield_locus``: every preshear, then every shear point, in parallel
+through :class:`studies.runner.Runner`, stored in ``OUT/runs`` for a rerun) gives tau_c (the
+locus' cohesion) with its interval, and the fitted line tau_c = a + b |f_min| is reported with
+its interval.
 
 |f_min| at consolidation. A contact loaded to the force F_N and unloaded attracts at most
 |f_min| = (1 + kappa) f0 + kappa F_N (constant-k2 law, kappa = kc (k2 - k1)/(k1 (k2 + kc))).
@@ -41,16 +43,16 @@ import numpy as np
 from scipy import stats
 
 from homogenize.yield_locus import evaluate
-from micro.cli import integer, run
-from micro.contact import ContactModel, FrictionParameters, LudingParameters, groups
+from micro.cli import integer, one_line, run
+from micro.contact import LudingParameters, groups
 from micro.dem.vtk import export
-from micro.scenes.periodic_shear import periodic_shear_cell
-from micro.scenes.yield_test import yield_test
-from studies.common import (add_executor_options, executor_for, headline, output_folder, parser,
+from studies.pipeline.runs import cell_of, preshear_spec, yield_runs
+from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 
 SIGMA_PRE = 3e3
 K1, K2 = 1e8, 2e8
+FRACTIONS = (0.2, 0.4, 0.6, 0.8)
 
 
 def laws(quick: bool):
@@ -60,9 +62,12 @@ def laws(quick: bool):
     return [(kc, 5e-9) for kc in kcs] + [(2e8, f0) for f0 in f0s]
 
 
-def model_for(kc, f0):
-    return ContactModel(LudingParameters(k1=K1, k2=K2, kc=kc, f0=f0, restitution=0.5),
-                        FrictionParameters(mu_s=0.5, k_t=2 / 7 * K1, restitution=0.5))
+def law_spec(kc, f0, *, particles, inertial, seed):
+    """The preshear of the law (kc, f0) on the periodic cell at sigma_pre: Luding's law with
+    k1, k2 and e = 0.5, Coulomb mu = 0.5 with k_t = 2/7 k1
+    (:func:`studies.pipeline.runs.model_of`)."""
+    return preshear_spec(k1=K1, k2=K2, kc=kc, f0=f0, mu=0.5, particles=particles, seed=seed,
+                         inertial=inertial, sigma_pre=SIGMA_PRE)
 
 
 def main(argv=None):
@@ -70,45 +75,67 @@ def main(argv=None):
                        "results/cohesion_vs_adhesion")
     arguments.add_argument("--seed", type=integer(0), default=1,
                            help="packing seed (every law)")
-    add_executor_options(arguments)
+    add_run_options(arguments, store=True)
     options = arguments.parse_args(argv)
-    particles = 100 if options.quick else 200
-    inertial = 1e-2 if options.quick else 1e-3
+    particles = by_mode(options, 200, 100)
+    inertial = by_mode(options, 1e-3, 1e-2)
     start = time.perf_counter()
-    rows, tests = [], []
-    with executor_for(options.scheduler, options.workers) as executor:
-        for kc, f0 in laws(options.quick):
-            cell = periodic_shear_cell(model_for(kc, f0), sigma=SIGMA_PRE, particles=particles,
-                                       seed=options.seed, inertial=inertial)
-            test = yield_test(cell, [f * SIGMA_PRE for f in (0.2, 0.4, 0.6, 0.8)],
-                              executor=executor, failure_strain=0.2 if options.quick else 0.3)
+    chosen = laws(options.quick)
+    specs = [law_spec(kc, f0, particles=particles, inertial=inertial, seed=options.seed)
+             for kc, f0 in chosen]
+    with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
+        tests = yield_runs(runner, specs, FRACTIONS, by_mode(options, 0.3, 0.2))
+    rows, failures = [], []
+    for (kc, f0), spec, test, index in zip(chosen, specs, tests, range(len(tests))):
+        # a failed run or a rejected locus is a result: reported, and left out of the fit
+        why = next((r["failed"] for r in (test.pre, *test.points) if "failed" in r), None)
+        try:
             # only the linearised locus (c, phi_lin) is used here, not the steady-state circle,
             # so a preshear point above the fitted locus is accepted (its case is recorded)
-            locus = evaluate(test.preshear, test.shear_points, above_tolerance=np.inf)
-            tests.append(test)
-            record = test.preshear_record
-            late = record["strain"] >= 0.5 * record["strain"][-1]
-            coordination = float(record["coordination"][late].mean())
-            height = float(record["height"][-1])
-            packing = cell.scene.particles
-            width = float(cell.scene.box.length[0])
-            phi = float(np.pi * np.sum(packing.radius**2)) / (width * height)
-            d, lz = packing.mean_diameter, packing.thickness
-            params = LudingParameters(k1=K1, k2=K2, kc=kc, f0=f0)
-            preload = groups.mean_contact_force(SIGMA_PRE, d, lz, phi, coordination)
-            f_min = groups.pull_off(params, preload, constant_k2=True)
-            rumpf = np.tan(np.radians(locus.phi_lin)) * phi * coordination * f_min / (
-                np.pi * d * lz)
-            rows.append({"kc": kc, "f0": f0, "kappa": params.kappa, "f_min": f_min,
-                         "contact_force": preload, "area_fraction": phi,
-                         "coordination": coordination, "cohesion": locus.cohesion,
-                         "cohesion_interval": locus.cohesion_interval,
-                         "phi_lin": locus.phi_lin, "rumpf_cohesion": float(rumpf),
-                         "case": locus.case,
-                         "shear_points": test.shear_points, "preshear": test.preshear})
-            print(f"kc = {kc:.1e} N/m, f0 = {f0:.1e} N: |f_min| = {f_min:.3g} N, "
-                  f"tau_c = {locus.cohesion:.0f} Pa (Rumpf {rumpf:.0f} Pa)")
-    out = output_folder(options.out)   # only now: nothing is written if a run fails
+            locus = None if why else evaluate(test.preshear, test.shear_points,
+                                              above_tolerance=np.inf)
+        except ValueError as error:
+            why = f"locus rejected: {one_line(error)}"
+        if why:
+            failures.append({"kc": kc, "f0": f0, "why": why})
+            print(f"kc = {kc:.1e} N/m, f0 = {f0:.1e} N: no locus ({why})")
+            continue
+        cell = cell_of(spec.params)
+        record = test.record
+        late = record["strain"] >= 0.5 * record["strain"][-1]
+        coordination = float(record["coordination"][late].mean())
+        height = float(record["height"][-1])
+        packing = cell.scene.particles
+        width = float(cell.scene.box.length[0])
+        phi = float(np.pi * np.sum(packing.radius**2)) / (width * height)
+        d, lz = packing.mean_diameter, packing.thickness
+        params = LudingParameters(k1=K1, k2=K2, kc=kc, f0=f0)
+        preload = groups.mean_contact_force(SIGMA_PRE, d, lz, phi, coordination)
+        f_min = groups.pull_off(params, preload, constant_k2=True)
+        rumpf = np.tan(np.radians(locus.phi_lin)) * phi * coordination * f_min / (
+            np.pi * d * lz)
+        rows.append({"kc": kc, "f0": f0, "kappa": params.kappa, "f_min": f_min,
+                     "contact_force": preload, "area_fraction": phi,
+                     "coordination": coordination, "cohesion": locus.cohesion,
+                     "cohesion_interval": locus.cohesion_interval,
+                     "phi_lin": locus.phi_lin, "rumpf_cohesion": float(rumpf),
+                     "case": locus.case,
+                     "shear_points": test.shear_points, "preshear": test.preshear,
+                     "yield_test_index": index})
+        print(f"kc = {kc:.1e} N/m, f0 = {f0:.1e} N: |f_min| = {f_min:.3g} N, "
+              f"tau_c = {locus.cohesion:.0f} Pa (Rumpf {rumpf:.0f} Pa)")
+    out = output_folder(options.out)   # the runs are in OUT/runs; the results only now
+    if len(rows) < 3:
+        relation = {"why": f"{len(rows)} of {len(chosen)} laws gave a locus; the line needs 3",
+                    "points": len(rows)}
+        write_json(out / "cohesion_vs_adhesion.json", {
+            "rows": rows, "failures": failures, "relation": relation,
+            "wall_seconds": time.perf_counter() - start, "particles": particles,
+            "inertial_number": inertial,
+            "runs": {"computed": runner.computed, "reused": runner.reused}})
+        print(f"no relation: {relation['why']}")
+        headline(relation)
+        return rows, relation
     f_min = np.array([r["f_min"] for r in rows])
     cohesion = np.array([r["cohesion"] for r in rows])
     fit = stats.linregress(f_min, cohesion)
@@ -136,7 +163,7 @@ def main(argv=None):
     figure.savefig(out / "cohesion_vs_adhesion.png", dpi=130)
     plt.close(figure)
     strongest = max(range(len(rows)), key=lambda k: rows[k]["f_min"])
-    engine = tests[strongest].preshear_engine()
+    engine = tests[rows[strongest]["yield_test_index"]].preshear_engine()
     engine.advance(1, observe=True)
     export(engine, out, stem="cohesion_vs_adhesion_strongest")
     with h5py.File(out / "cohesion_vs_adhesion.h5", "w") as handle:
@@ -144,10 +171,13 @@ def main(argv=None):
                     "area_fraction"):
             handle[key] = np.array([r[key] for r in rows])
     elapsed = time.perf_counter() - start
-    write_json(out / "cohesion_vs_adhesion.json", {"rows": rows, "relation": relation,
+    write_json(out / "cohesion_vs_adhesion.json", {"rows": rows, "failures": failures,
+                                                   "relation": relation,
                                                    "wall_seconds": elapsed,
                                                    "particles": particles,
-                                                   "inertial_number": inertial})
+                                                   "inertial_number": inertial,
+                                                   "runs": {"computed": runner.computed,
+                                                            "reused": runner.reused}})
     print(f"tau_c = ({fit.intercept:.0f} +- {t * fit.intercept_stderr:.0f}) Pa + "
           f"({fit.slope:.3g} +- {t * fit.stderr:.2g}) Pa/N |f_min|, r = {fit.rvalue:.3f}; "
           f"wall time {elapsed:.0f} s")

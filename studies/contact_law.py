@@ -21,7 +21,7 @@ import numpy as np
 from micro.cli import run
 from micro.contact import (BRANCH_NAMES, LudingParameters, force_free_overlap,
                            maximal_attraction, minimum_overlap, normal_force_path, table1_preset)
-from studies.common import headline, output_folder, parser, write_json
+from studies.runner import by_mode, headline, output_folder, parser, write_json
 
 A12 = 3e-6  # two 3 um particles [m]
 
@@ -51,7 +51,7 @@ def main(argv=None):
     options = parser("python -m studies.contact_law", __doc__.splitlines()[0],
                      "results/contact_law").parse_args(argv)
     out = output_folder(options.out)
-    points = 100 if options.quick else 400
+    points = by_mode(options, 400, 100)
     figure, axes = plt.subplots(2, 2, figsize=(10, 7.5), constrained_layout=True)
     report = {}
     with h5py.File(out / "contact_law.h5", "w") as handle:

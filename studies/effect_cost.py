@@ -40,8 +40,8 @@ from micro.cli import integer, run
 from micro.contact import ContactModel, RollingParameters, table1_preset
 from micro.dem.engine import Engine
 from micro.dem.scene import Effects, Particles
-from micro.scenes.jenike import consolidate, jenike_cell, jenike_measurements, shear
-from studies.common import headline, output_folder, parser, write_json
+from micro.scenes.jenike import jenike_cell, jenike_measurements
+from studies.runner import headline, output_folder, parser, write_json
 
 SIGMA = 3e3
 DEFAULT = Effects()
@@ -130,11 +130,11 @@ def main(argv=None):
     steps = options.steps if options.steps is not None else (2000 if quick else 5000)
     repeat = options.repeat if options.repeat is not None else (3 if quick else 5)
     start = time.perf_counter()
-    scene, geometry = jenike_cell(particles, model=model(), sigma=SIGMA, area_fraction=0.82,
-                                  seed=options.seed, inertial=1e-3)
-    engine = Engine(scene)
-    consolidate(engine, geometry, 10_000 if quick else 40_000)
-    shear(engine, geometry, (0.05 if quick else 0.2) * geometry.diameter)
+    cell = jenike_cell(particles, model=model(), sigma=SIGMA, area_fraction=0.82,
+                       seed=options.seed, inertial=1e-3)
+    scene, geometry = cell.scene, cell.geometry
+    engine = cell.consolidate(cell.engine(), 10_000 if quick else 40_000)
+    cell.travel(engine, (0.05 if quick else 0.2) * geometry.diameter)
     reading = jenike_measurements(engine, geometry)
     prepare_seconds = time.perf_counter() - start
     rate = geometry.scaling.shear_rate

@@ -29,24 +29,22 @@ from homogenize.snapshot import Snapshot
 from micro.cli import integer, run
 from micro.contact import table1_preset
 from micro.dem.arrays import contact_arrays
-from micro.dem.engine import Engine
-from micro.scenes.jenike import consolidate, jenike_cell, jenike_measurements, shear
-from studies.common import headline, output_folder, parser, write_json
+from micro.scenes.jenike import jenike_cell, jenike_measurements
+from studies.runner import headline, output_folder, parser, write_json
 
 SIGMA = 3e3
 
 
 def sheared_snapshots(particles, seed, snapshots, quick):
-    scene, geometry = jenike_cell(particles, model=table1_preset("cohesive_kc8e8"),
-                                  sigma=SIGMA, area_fraction=0.82, seed=seed,
-                                  inertial=1e-2 if quick else 1e-3)
-    engine = Engine(scene)
-    consolidate(engine, geometry, 20_000 if quick else 60_000)
+    cell = jenike_cell(particles, model=table1_preset("cohesive_kc8e8"), sigma=SIGMA,
+                       area_fraction=0.82, seed=seed, inertial=1e-2 if quick else 1e-3)
+    geometry = cell.geometry
+    engine = cell.consolidate(cell.engine(), 20_000 if quick else 60_000)
     d = geometry.diameter
-    shear(engine, geometry, (2.0 if quick else 4.0) * d)  # past the peak
+    cell.travel(engine, (2.0 if quick else 4.0) * d)  # past the peak
     frames = []
     for _ in range(snapshots):
-        shear(engine, geometry, 0.25 * d)
+        cell.travel(engine, 0.25 * d)
         engine.advance(1, observe=True)
         frames.append(Snapshot(**contact_arrays(engine)))
     return engine, geometry, frames

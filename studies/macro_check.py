@@ -39,7 +39,7 @@ from macro.materials import MohrCoulomb  # noqa: E402
 from macro.shear_cell import SplitBox, run_shear_cell  # noqa: E402
 from micro.cli import input_file, integer, one_line, real, run  # noqa: E402
 from micro.validation import InputError, ParameterError  # noqa: E402
-from studies.common import output_folder, parser  # noqa: E402
+from studies.runner import by_mode, headline, output_folder, parser  # noqa: E402
 
 
 def _mesh_lines(text: str) -> int:
@@ -237,15 +237,15 @@ def main(argv=None) -> dict:
         if args.c == 0 and args.sigma == 0:
             arguments.error("arguments --c and --sigma: c = 0 Pa with sigma = 0 Pa is not "
                             "allowed: zero shear strength (give --c > 0 or --sigma > 0)")
-    ny = args.ny if args.ny is not None else (4 if args.quick else 8)
-    n_steps = args.steps if args.steps is not None else (15 if args.quick else 30)
+    ny = args.ny if args.ny is not None else by_mode(args, 8, 4)
+    n_steps = args.steps if args.steps is not None else by_mode(args, 30, 15)
     box = SplitBox(3.0, 1.0, ny)
     # the locus file (or the material) is checked in full before any work starts
     if args.locus is not None:
         result = _run_locus(args, _load_locus(args.locus, args), box, n_steps)
     else:
         result = _run_parameters(args, _material(args), box, n_steps)
-    print(json.dumps(result))
+    headline(result)
     return result
 
 

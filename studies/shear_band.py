@@ -63,7 +63,7 @@ from scipy.special import erfinv
 from homogenize.shear_band import excess_rotation_profile, porosity_profile, shear_distortion
 from micro.cli import real, run
 from micro.dem.engine import Engine
-from studies.common import headline, output_folder, parser, write_json
+from studies.runner import headline, output_folder, parser, write_json
 from studies.shear_porosity import (SIGMA, add_cell_options, build_cell, cell_porosity,
                                     consolidation_scene, escaped, fit_band, interior_porosity,
                                     settle, shear_with_window, velocity_bins,
@@ -78,11 +78,11 @@ COARSE_SLAB = 1.0                # slab height of the rotation and porosity prof
 def prepared(particles: int, seed: int, inertial: float, mu_prep: float):
     """The consolidated kc = 8e8 N/m packing (module docstring). Returns (engine, geometry,
     reading)."""
-    scene, geometry = build_cell(PRESET, particles, seed, inertial)
-    temporary = Engine(consolidation_scene(scene, mu_prep))
-    settle(temporary, geometry)
-    engine = with_fresh_history(temporary.state.arrays(), scene)
-    return engine, geometry, settle(engine, geometry)
+    cell = build_cell(PRESET, particles, seed, inertial)
+    temporary = Engine(consolidation_scene(cell.scene, mu_prep))
+    settle(temporary, cell)
+    engine = with_fresh_history(temporary.state.arrays(), cell.scene)
+    return engine, cell.geometry, settle(engine, cell)
 
 
 def analyse(geometry, motion, travel: float) -> dict:

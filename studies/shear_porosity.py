@@ -133,10 +133,10 @@ from micro.contact.presets import TABLE1
 from micro.dem.arrays import contact_arrays
 from micro.dem.engine import Engine
 from micro.dem.vtk import export
-from micro.scenes.jenike import (JenikeGeometry, consolidate, jenike_cell, jenike_measurements,
+from micro.scenes.jenike import (JenikeCell, JenikeGeometry, jenike_cell, jenike_measurements,
                                  set_drive)
 from micro.validation import ParameterError, in_range, positive
-from studies.common import headline, output_folder, parser, write_json
+from studies.runner import headline, output_folder, parser, write_json
 
 SIGMA = 3e3                       # Pa, the lid stress sigma_N
 TARGETS = (0.16, 0.18, 0.20)      # 2D interior porosities of the original Figure 4
@@ -166,8 +166,9 @@ MAX_INERTIAL = 1e-2               # the largest inertial number of the options (
 
 
 # ---- cells and preparation ---------------------------------------------------------------
-def build_cell(preset: str, particles: int, seed: int, inertial: float):
-    """The Jenike cell (scene, geometry) of ``preset`` filled at FILL_AREA_FRACTION."""
+def build_cell(preset: str, particles: int, seed: int, inertial: float) -> JenikeCell:
+    """The Jenike cell (:class:`micro.scenes.jenike.JenikeCell`) of ``preset`` filled at
+    FILL_AREA_FRACTION."""
     return jenike_cell(particles, model=table1_preset(preset), sigma=SIGMA,
                        area_fraction=FILL_AREA_FRACTION, seed=seed, inertial=inertial,
                        kappa_s=KAPPA_S, relaxation_contacts=SERVO_CONTACTS,
@@ -192,15 +193,16 @@ def with_fresh_history(arrays: dict, scene) -> Engine:
     return Engine.from_arrays(scene, arrays, history="reset")
 
 
-def settle(engine, geometry: JenikeGeometry, tolerance: float = 2e-4):
-    """Consolidate (ring at rest) in chunks of SETTLE_CHUNK steps until the lid moved less than
-    ``tolerance`` d over a chunk and sigma_lid is within 2 % of SIGMA, at most SETTLE_MAX steps.
-    Returns the last reading."""
-    d = geometry.diameter
-    reading = jenike_measurements(engine, geometry)
+def settle(engine, cell: JenikeCell, tolerance: float = 2e-4):
+    """Consolidate ``engine`` (:meth:`JenikeCell.consolidate`: ring at rest; the engine may run
+    a temporary law, :func:`consolidation_scene`) in chunks of SETTLE_CHUNK steps until the lid
+    moved less than ``tolerance`` d over a chunk and sigma_lid is within 2 % of SIGMA, at most
+    SETTLE_MAX steps. Returns the last reading."""
+    d = cell.diameter
+    reading = cell.reading(engine)
     for _ in range(SETTLE_MAX // SETTLE_CHUNK):
         before = reading.lid_height
-        reading = consolidate(engine, geometry, SETTLE_CHUNK)
+        reading = cell.reading(cell.consolidate(engine, SETTLE_CHUNK))
         if (abs(reading.lid_height - before) < tolerance * d
                 and abs(reading.sigma_lid / SIGMA - 1.0) < 0.02):
             break
@@ -241,12 +243,13 @@ def prepare(particles: int, seed: int, inertial: float, targets=TARGETS):
     """Temporary-law consolidations on the mu_prep grid (plus one interpolated trial per target
     that the grid brackets but misses by more than POROSITY_TOLERANCE). Returns (trials, chosen)
     with chosen[target] = (Trial, state arrays) of the closest trial."""
-    scene, geometry = build_cell("hooke", particles, seed, inertial)
+    cell = build_cell("hooke", particles, seed, inertial)
+    scene, geometry = cell.scene, cell.geometry
     runs = {}
 
     def trial_at(mu):
         engine = Engine(consolidation_scene(scene, float(mu)))
-        reading = settle(engine, geometry)
+        reading = settle(engine, cell)
         s = engine.state
         trial = Trial(float(mu), interior_porosity(s.position, s.radius, geometry,
                                                    reading.lid_height),
@@ -276,9 +279,9 @@ def prepare(particles: int, seed: int, inertial: float, targets=TARGETS):
 def real_law_engine(preset: str, arrays: dict, particles: int, seed: int, inertial: float):
     """The prepared state under the real law of ``preset`` (fresh history), relaxed at SIGMA.
     Returns (engine, geometry, reading)."""
-    scene, geometry = build_cell(preset, particles, seed, inertial)
-    engine = with_fresh_history(arrays, scene)
-    return engine, geometry, settle(engine, geometry)
+    cell = build_cell(preset, particles, seed, inertial)
+    engine = with_fresh_history(arrays, cell.scene)
+    return engine, cell.geometry, settle(engine, cell)
 
 
 # ---- shearing and the time-averaged particle motion -------------------------------------------

@@ -1,14 +1,16 @@
 """Study: yield loci of the three Table 1 contact laws (the original Figure 5 and Table 1).
 
 ``python -m studies.yield_locus [--quick] [--out DIR] [--particles N] [--inertial I]
-[--workers N] [--scheduler ADDRESS]`` (options, ranges and exit statuses: ``--help`` and
-``docs/cli.md``)
+[--workers N] [--scheduler ADDRESS] [--fresh]`` (options, ranges and exit statuses: ``--help``
+and ``docs/cli.md``)
 
 For each preset (Hooke + constant adhesion; cohesive kc = 2e8; cohesive kc = 8e8 N/m, all with
 f0 = 5 nN, mu = 0.5) one yield locus at the consolidation stress sigma_pre = 3 kPa: a periodic
 simple-shear cell (:mod:`micro.scenes.periodic_shear`; the wall-free reference of the Jenike
 cell) is presheared to steady state and sheared to failure at 0.2, 0.4, 0.6 and 0.8 sigma_pre
-(:mod:`micro.scenes.yield_test`, points in parallel), and the locus evaluated by
+(:mod:`micro.scenes.yield_test`; the runs of :mod:`studies.pipeline.runs`: the three
+preshears, then the twelve points, in parallel through :class:`studies.runner.Runner`, each
+stored in ``OUT/runs`` so that a rerun reuses them), and the locus evaluated by
 :func:`homogenize.yield_locus.evaluate` (phi_lin, cohesion, sigma_c, sigma_1, ffc with t-based
 95 % intervals from the scatter of the four points). Drawn with the steady-state Mohr circles
 against the experimental TiO2 locus (phi_i = 26 deg, tau_c = 3.09 kPa) and the original
@@ -32,30 +34,52 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from homogenize.yield_locus import evaluate
-from micro.cli import integer, real, run
-from micro.contact import table1_preset
-from micro.contact.presets import DEFAULT_F0
+from micro.cli import integer, one_line, real, run
+from micro.contact.presets import DEFAULT_F0, TABLE1
 from micro.dem.vtk import export
-from micro.scenes.periodic_shear import periodic_shear_cell
-from micro.scenes.yield_test import yield_test
-from studies.common import (add_executor_options, executor_for, headline, output_folder, parser,
+from studies.pipeline.runs import cell_of, preshear_spec, yield_runs
+from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 
 PRESETS = ("hooke", "cohesive_kc2e8", "cohesive_kc8e8")
 EXPERIMENT = {"phi": 26.0, "cohesion": 3090.0}
 ORIGINAL_KC8E8 = {"phi": 20.0, "cohesion": 1130.0}
 SIGMA_PRE = 3e3
+FRACTIONS = (0.2, 0.4, 0.6, 0.8)
 
 
-def run_preset(name, *, particles, inertial, seed, executor, failure_strain, above):
-    cell = periodic_shear_cell(table1_preset(name, f0=DEFAULT_F0), sigma=SIGMA_PRE,
-                               particles=particles, seed=seed, inertial=inertial)
-    test = yield_test(cell, [f * SIGMA_PRE for f in (0.2, 0.4, 0.6, 0.8)], executor=executor,
-                      failure_strain=failure_strain)
-    # a preshear point above the fitted locus by up to `above` x tau_pre (the point-to-point
-    # scatter of tau in cells of 100-200 discs) gets the stated fallback circle (case recorded)
-    locus = evaluate(test.preshear, test.shear_points, above_tolerance=above * test.preshear[1])
-    return cell, test, locus
+def preset_spec(name, *, particles, inertial, seed):
+    """The preshear of the Table 1 preset ``name`` (f0 = 5 nN, mu = 0.5, e = 0.5: the law of
+    :func:`micro.contact.table1_preset`) on the periodic cell at sigma_pre."""
+    return preshear_spec(**TABLE1[name], f0=DEFAULT_F0, mu=0.5, particles=particles, seed=seed,
+                         inertial=inertial, sigma_pre=SIGMA_PRE)
+
+
+def _outcome(test, above):
+    """(locus, None) or (None, why): a failed run or a rejected locus is a result, reported."""
+    failed = next((run["failed"] for run in (test.pre, *test.points) if "failed" in run), None)
+    if failed is not None:
+        return None, failed
+    try:
+        # a preshear point above the fitted locus by up to `above` x tau_pre (the point-to-point
+        # scatter of tau in cells of 100-200 discs) gets the stated fallback circle (case
+        # recorded)
+        return evaluate(test.preshear, test.shear_points,
+                        above_tolerance=above * test.preshear[1]), None
+    except ValueError as error:         # homogenize's checks: the locus is rejected
+        return None, f"locus rejected: {one_line(error)}"
+
+
+def run_presets(runner, *, particles, inertial, seed, failure_strain, above):
+    """{preset: (cell, runs, locus or None, why not or None)}: every preset's preshear, then all
+    shear points, through ``runner``."""
+    specs = [preset_spec(name, particles=particles, inertial=inertial, seed=seed)
+             for name in PRESETS]
+    results = {}
+    for name, spec, test in zip(PRESETS, specs, yield_runs(runner, specs, FRACTIONS,
+                                                          failure_strain)):
+        results[name] = (cell_of(spec.params), test, *_outcome(test, above))
+    return results
 
 
 def plot(results, path):
@@ -67,8 +91,10 @@ def plot(results, path):
               + sigma * np.tan(np.radians(ORIGINAL_KC8E8["phi"])), "k--", lw=1,
               label="original simulation, kc = 8e8 (20 deg, 1.13 kPa)")
     angles = np.linspace(0, np.pi, 100)
-    for index, (name, (cell, test, locus)) in enumerate(results.items()):
+    for index, (name, (cell, test, locus, _)) in enumerate(results.items()):
         color = f"C{index}"
+        if locus is None:
+            continue
         points = np.array(test.shear_points)
         axis.plot(points[:, 0], points[:, 1], "o", color=color)
         axis.plot(*test.preshear, "s", color=color, mfc="none", ms=8)
@@ -91,7 +117,10 @@ def plot(results, path):
 
 def table_rows(results):
     rows = []
-    for name, (cell, test, locus) in results.items():
+    for name, (cell, test, locus, why) in results.items():
+        if locus is None:
+            rows.append({"preset": name, "failed": why})
+            continue
         rows.append({
             "preset": name, "phi_lin": locus.phi_lin, "phi_lin_interval": locus.phi_lin_interval,
             "cohesion": locus.cohesion, "cohesion_interval": locus.cohesion_interval,
@@ -100,9 +129,9 @@ def table_rows(results):
             "ffc": locus.ffc, "ffc_interval": locus.ffc_interval,
             "flowability": locus.flowability, "phi_e": locus.phi_e, "case": locus.case,
             "preshear": test.preshear, "shear_points": test.shear_points,
-            "failure_kinds": [p.kind for p in test.points],
+            "failure_kinds": [p["kind"] for p in test.points],
             "wall_seconds": test.preshear_seconds + test.points_seconds,
-            "scaling": test.scaling,
+            "scaling": test.pre["scaling"],
             "dimensionless_groups": {k: v for k, v in cell.scene.audit(
                 stress=SIGMA_PRE, warn=False).items() if k != "warnings"}})
     return rows
@@ -116,6 +145,9 @@ def markdown(rows):
     lines = ["| preset | phi_lin [deg] | cohesion [Pa] | sigma_c [Pa] | sigma_1 [Pa] | ffc | class |",
              "|---|---|---|---|---|---|---|"]
     for r in rows:
+        if "failed" in r:
+            lines.append(f"| {r['preset']} | no locus: {r['failed']} | | | | | |")
+            continue
         lines.append(
             f"| {r['preset']} | {r['phi_lin']:.1f} {_interval(r['phi_lin_interval'])} "
             f"| {r['cohesion']:.0f} {_interval(r['cohesion_interval'])} "
@@ -139,35 +171,40 @@ def main(argv=None):
     arguments.add_argument("--above-tolerance", type=real(0, 1), default=0.1,
                            help="how far a preshear point may lie above the fitted locus, as a "
                                 "fraction of tau_pre [-] (default: %(default)g)")
-    add_executor_options(arguments)
+    add_run_options(arguments, store=True)
     options = arguments.parse_args(argv)
     particles = options.particles if options.particles is not None else \
-        (100 if options.quick else 200)
+        by_mode(options, 200, 100)
     inertial = options.inertial if options.inertial is not None else \
-        (1e-2 if options.quick else 1e-3)
-    failure_strain = 0.2 if options.quick else 0.3
+        by_mode(options, 1e-3, 1e-2)
+    failure_strain = by_mode(options, 0.3, 0.2)
     start = time.perf_counter()
-    results = {}
-    with executor_for(options.scheduler, options.workers) as executor:
-        for name in PRESETS:
-            results[name] = run_preset(name, particles=particles, inertial=inertial,
-                                       seed=options.seed, executor=executor,
-                                       failure_strain=failure_strain,
-                                       above=options.above_tolerance)
-            print(f"{name}: {results[name][2].phi_lin:.1f} deg, "
-                  f"c = {results[name][2].cohesion:.0f} Pa")
+    with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
+        results = run_presets(runner, particles=particles, inertial=inertial, seed=options.seed,
+                              failure_strain=failure_strain, above=options.above_tolerance)
+    for name, (_, _, locus, why) in results.items():
+        print(f"{name}: {locus.phi_lin:.1f} deg, c = {locus.cohesion:.0f} Pa" if locus else
+              f"{name}: no locus ({why})")
     rows = table_rows(results)
     table = markdown(rows)
-    out = output_folder(options.out)   # only now: nothing is written if a run fails
+    out = output_folder(options.out)   # the runs are in OUT/runs; the results only now
     plot(results, out / "yield_locus.png")
     with h5py.File(out / "yield_locus.h5", "w") as handle:
-        for name, (cell, test, locus) in results.items():
+        for name, (cell, test, locus, why) in results.items():
             group = handle.create_group(name)
-            for key, values in test.preshear_record.items():
+            if "failed" in test.pre:
+                group.attrs["failed"] = test.pre["failed"]
+                continue
+            if why:
+                group.attrs["failed"] = why
+            for key, values in test.record.items():
                 group[f"preshear/{key}"] = values
-            group["shear_points"] = np.array(test.shear_points)
+            group["shear_points"] = np.array([(p["sigma"], p["tau"]) for p in test.points
+                                              if "failed" not in p]).reshape(-1, 2)
             group.attrs["scene"] = cell.scene.to_json()
-    for name, (cell, test, locus) in results.items():
+    for name, (cell, test, locus, _) in results.items():
+        if "failed" in test.pre:
+            continue
         engine = test.preshear_engine()
         engine.advance(1, observe=True)
         export(engine, out, stem=f"yield_locus_{name}")
@@ -175,10 +212,12 @@ def main(argv=None):
     write_json(out / "yield_locus.json", {
         "rows": rows, "markdown": table, "particles": particles, "inertial_number": inertial,
         "sigma_pre": SIGMA_PRE, "thickness_convention": "L_z = mean diameter",
-        "wall_seconds": elapsed, "quick": options.quick})
+        "wall_seconds": elapsed, "quick": options.quick,
+        "runs": {"computed": runner.computed, "reused": runner.reused}})
     print(table)
     print(f"wall time {elapsed:.1f} s; wrote {out}/yield_locus.png, .json, .h5, .vtu")
-    headline({r["preset"]: {"phi_lin": r["phi_lin"], "cohesion": r["cohesion"], "ffc": r["ffc"]}
+    headline({r["preset"]: ({"failed": r["failed"]} if "failed" in r else
+                            {"phi_lin": r["phi_lin"], "cohesion": r["cohesion"], "ffc": r["ffc"]})
               for r in rows})
     return rows
 

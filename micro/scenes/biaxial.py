@@ -8,19 +8,28 @@ eps_dot = I / (d sqrt(rho / sigma_3))). The servo targets follow the current hei
 sigma_3 on the side walls, the axial strain eps_1 = -dH / H_0, the volumetric strain
 eps_v = -dA / A_0 (compression positive) and the mobilised friction
 sin(phi_mob) = (sigma_1 - sigma_3) / (sigma_1 + sigma_3).
+
+:class:`BiaxialBox` implements the cell protocol (:class:`micro.scenes.cell.Cell`) with
+sigma = sigma_3 as the cell's target: consolidation holds the top wall (under its servo before
+the first compression, i.e. isotropic consolidation at sigma_3; stopped after it) and
+:meth:`BiaxialBox.shear` compresses by a further axial strain. Its record's (sigma, tau) =
+((sigma_1 + sigma_3) / 2, (sigma_1 - sigma_3) / 2) is the top of the Mohr circle, not the stress
+on a plane.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
 from micro.contact.parameters import ContactModel
 from micro.dem.engine import Engine
-from micro.dem.packing import random_packing
+from micro.dem.packing import fit_into_cell, random_packing
 from micro.dem.scene import Box, Effects, Particles, Scene, Servo, Wall
-from micro.scenes.jenike import _fit_into_cell
+from micro.dem.state import State
+from micro.scenes.cell import ShearRecord, strain_origin
 from micro.scenes.scaling import Scaling, scale_for_shear
 from micro.validation import ParameterError, in_range, positive
 
@@ -30,7 +39,13 @@ BOTTOM, TOP, LEFT, RIGHT = 0, 1, 2, 3
 @dataclass(frozen=True)
 class BiaxialBox:
     """The built box: scene, initial width and height [m], confining stress [Pa], axial
-    velocity of the top wall [m/s] and the scaling record."""
+    velocity of the top wall [m/s] and the scaling record.
+
+    The cell protocol (:class:`micro.scenes.cell.Cell`), with the record of :meth:`shear`:
+    strain = the axial strain 1 - H / H_0 (H_0 the height at the engine's first shear), tau =
+    (sigma_1 - sigma_3) / 2, sigma = (sigma_1 + sigma_3) / 2 [Pa] (the top of the Mohr circle,
+    not a plane's stress), height = H [m]; extras: volumetric_strain 1 - A / A_0, sigma_1,
+    sigma_3 [Pa] and sin_phi = (sigma_1 - sigma_3) / (sigma_1 + sigma_3)."""
 
     scene: Scene
     width: float
@@ -38,6 +53,84 @@ class BiaxialBox:
     sigma_3: float
     axial_velocity: float
     scaling: Scaling
+
+    @property
+    def sigma(self) -> float:
+        """The confining stress sigma_3 [Pa] the box was built for."""
+        return self.sigma_3
+
+    def engine(self, state_arrays: dict | None = None, *, threads: int = 1) -> Engine:
+        """A fresh engine of the box (all four walls but the bottom under servo), or one
+        continuing ``state_arrays`` under its scene (the servo table comes from the scene: the
+        top wall is under servo again until :meth:`shear` releases it)."""
+        if state_arrays is None:
+            return Engine(self.scene, threads=threads)
+        return Engine(self.scene, threads=threads,
+                      state=State.from_arrays(self.scene, state_arrays))
+
+    def with_normal_stress(self, engine: Engine, sigma: float) -> Engine:
+        """A new engine continuing ``engine`` with every servo aiming at the confining stress
+        ``sigma`` [Pa]: the side walls at sigma H L_z of the current height H, the top wall at
+        sigma W L_z while it is still under servo (a released top wall stays released)."""
+        sigma = positive("sigma", sigma)
+        scene = engine.scene
+        walls = tuple(w if w.servo is None
+                      else dataclasses.replace(w, servo=dataclasses.replace(w.servo,
+                                                                            stress=sigma))
+                      for w in scene.walls)
+        new = engine.continue_with(scene.replace(walls=walls))
+        if not engine.state.servo_active[TOP]:
+            new.state.release_servo(TOP)
+        height = -new.state.wall_offset[TOP] - new.state.wall_offset[BOTTOM]
+        for k in (LEFT, RIGHT):
+            new.state.set_servo_target(k, sigma * height * scene.particles.thickness)
+        return new
+
+    def consolidate(self, engine: Engine, steps: int) -> Engine:
+        """Hold the box for ``steps`` steps at its current targets: a top wall still under its
+        servo (a fresh box) consolidates isotropically with the side walls; a released one (after
+        :meth:`shear`) is stopped. Returns ``engine``, advanced in place."""
+        steps = int(positive("steps", steps))
+        if not engine.state.servo_active[TOP]:
+            engine.state.wall_velocity[TOP] = (0.0, 0.0)
+        engine.advance(steps, observe=False)
+        return engine
+
+    def shear(self, engine: Engine, strain: float, samples: int) -> ShearRecord:
+        """Drive the top wall down at the axial velocity by a further axial ``strain`` [-] of
+        the current height (its servo released), in ``samples`` chunks, the side servos'
+        targets following the height (F* = sigma_3 H L_z before each chunk)."""
+        positive("strain", strain)
+        samples = int(positive("samples", samples))
+        s = engine.state
+        lz = self.scene.particles.thickness
+        sigma_3 = engine.scene.walls[LEFT].servo.stress
+        s.release_servo(TOP)  # servo off: the top wall now moves at the prescribed velocity
+        s.wall_velocity[TOP] = (0.0, -self.axial_velocity)
+        height_now = -s.wall_offset[TOP] - s.wall_offset[BOTTOM]
+        height_0, width_0 = strain_origin(
+            engine, (height_now, -s.wall_offset[RIGHT] - s.wall_offset[LEFT]))
+        steps = int(strain * height_now / (self.axial_velocity * engine.scene.dt))
+        chunk = max(1, steps // samples)
+        rows = []
+        for _ in range(max(1, steps // chunk)):
+            height = -s.wall_offset[TOP] - s.wall_offset[BOTTOM]
+            for k in (LEFT, RIGHT):  # servo target follows the current height
+                s.set_servo_target(k, sigma_3 * height * lz)
+            engine.advance(chunk, observe=False)
+            height = -s.wall_offset[TOP] - s.wall_offset[BOTTOM]
+            width = -s.wall_offset[RIGHT] - s.wall_offset[LEFT]
+            force = s.wall_force
+            sigma_1 = float(force[TOP] @ np.array([0.0, 1.0])) / (width * lz)
+            sigma_side = 0.5 * float(force[RIGHT, 0] - force[LEFT, 0]) / (height * lz)
+            rows.append((1.0 - height / height_0, 1.0 - height * width / (height_0 * width_0),
+                         sigma_1, sigma_side, height))
+        axial, volumetric, sigma_1, sigma_side, heights = (np.array(c) for c in zip(*rows))
+        return ShearRecord(strain=axial, tau=0.5 * (sigma_1 - sigma_side),
+                           sigma=0.5 * (sigma_1 + sigma_side), height=heights,
+                           extras={"volumetric_strain": volumetric, "sigma_1": sigma_1,
+                                   "sigma_3": sigma_side,
+                                   "sin_phi": (sigma_1 - sigma_side) / (sigma_1 + sigma_side)})
 
 
 def biaxial_box(model: ContactModel, *, sigma_3: float, particles: int = 200,
@@ -58,7 +151,7 @@ def biaxial_box(model: ContactModel, *, sigma_3: float, particles: int = 200,
     width, height = (float(v) for v in periodic.length)
     position = np.array(packing.position)
     d = packing.mean_diameter
-    _fit_into_cell(position, packing.radius, width, height, 1e-3 * d)
+    fit_into_cell(position, packing.radius, width, height, 1e-3 * d)
     disc = Particles(position, packing.radius, density=packing.density,
                      thickness=packing.thickness)
     scaled, record = scale_for_shear(model, sigma=sigma_3, diameter=d, density=packing.density,
@@ -67,52 +160,11 @@ def biaxial_box(model: ContactModel, *, sigma_3: float, particles: int = 200,
     velocity = record.shear_rate * height
     top = float(np.max(position[:, 1] + packing.radius))
     servo = Servo(sigma_3, relaxation_contacts=relaxation_contacts)
-    # the top wall starts under a servo too (isotropic consolidation); compress() switches it
-    # to the prescribed axial velocity
+    # the top wall starts under a servo too (isotropic consolidation); BiaxialBox.shear
+    # switches it to the prescribed axial velocity
     walls = (Wall((0.0, 1.0), 0.0), Wall((0.0, -1.0), -top, servo=servo, length=width),
              Wall((1.0, 0.0), 0.0, servo=servo, length=height),
              Wall((-1.0, 0.0), -width, servo=servo, length=height))
     scene = Scene(disc, scaled, Box((-width, -height), (2 * width, 2 * height), (False, False)),
                   effects=effects, walls=walls, name="biaxial")
     return BiaxialBox(scene, width, top, float(sigma_3), velocity, record)
-
-
-def consolidate(box: BiaxialBox, steps: int = 60_000) -> Engine:
-    """Isotropic consolidation at sigma_3: all four walls under servo for ``steps`` steps."""
-    engine = Engine(box.scene)
-    engine.advance(int(positive("steps", steps)), observe=False)
-    return engine
-
-
-def compress(box: BiaxialBox, strain: float, *, samples: int = 100,
-             engine: Engine | None = None) -> dict:
-    """From the consolidated state (``engine``, default: :func:`consolidate`), drive the top
-    wall down at the axial velocity to the axial strain ``strain`` [-]; returns the readings
-    (SI) and the engine. Strains are measured from the consolidated height and width."""
-    positive("strain", strain)
-    engine = engine or consolidate(box)
-    s = engine.state
-    lz = box.scene.particles.thickness
-    s.release_servo(TOP)  # servo off: the top wall now moves at the prescribed velocity
-    s.wall_velocity[TOP] = (0.0, -box.axial_velocity)
-    height_0 = -s.wall_offset[TOP] - s.wall_offset[BOTTOM]
-    width_0 = -s.wall_offset[RIGHT] - s.wall_offset[LEFT]
-    steps = int(strain * height_0 / (box.axial_velocity * box.scene.dt))
-    chunk = max(1, steps // samples)
-    rows = []
-    for _ in range(max(1, steps // chunk)):
-        height = -s.wall_offset[TOP] - s.wall_offset[BOTTOM]
-        for k in (LEFT, RIGHT):  # servo target follows the current height
-            s.set_servo_target(k, box.sigma_3 * height * lz)
-        engine.advance(chunk, observe=False)
-        height = -s.wall_offset[TOP] - s.wall_offset[BOTTOM]
-        width = -s.wall_offset[RIGHT] - s.wall_offset[LEFT]
-        force = s.wall_force
-        sigma_1 = float(force[TOP] @ np.array([0.0, 1.0])) / (width * lz)
-        sigma_3 = 0.5 * float(force[RIGHT, 0] - force[LEFT, 0]) / (height * lz)
-        rows.append((1.0 - height / height_0, 1.0 - height * width / (height_0 * width_0),
-                     sigma_1, sigma_3))
-    axial, volumetric, sigma_1, sigma_3 = (np.array(column) for column in zip(*rows))
-    return {"axial_strain": axial, "volumetric_strain": volumetric, "sigma_1": sigma_1,
-            "sigma_3": sigma_3, "sin_phi": (sigma_1 - sigma_3) / (sigma_1 + sigma_3),
-            "engine": engine}

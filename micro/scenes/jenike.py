@@ -39,6 +39,13 @@ Measurements (:func:`jenike_measurements`): the shear force the drive exerts on 
 F_s = -sum_k F_x,k over its walls (side walls, lid and its rim; F_k is the force of the particles
 on wall k), tau = F_s / (W L_z); the lid normal force F_N (compression positive),
 sigma_lid = F_N / (W L_z); the lid height; the shear displacement u.
+
+:func:`jenike_cell` returns a :class:`JenikeCell` (scene and :class:`JenikeGeometry`), which
+implements the cell protocol (:class:`micro.scenes.cell.Cell`): a fresh or continued engine, a
+new lid stress (:meth:`JenikeCell.with_normal_stress`), consolidation with the ring at rest and
+shear by a strain u / h_s into a :class:`~micro.scenes.cell.ShearRecord`
+(:meth:`JenikeCell.shear`; :meth:`JenikeCell.travel` drives by a displacement and returns every
+reading).
 """
 
 from __future__ import annotations
@@ -52,12 +59,13 @@ import numpy as np
 
 from micro.contact.parameters import ContactModel
 from micro.dem.engine import Engine
-from micro.dem.neighbours import build_pairs
-from micro.dem.packing import _push_apart, random_packing
+from micro.dem.packing import fit_into_cell, random_packing
 from micro.contact.groups import inertial_number, shear_rate_for, stiffness_number
 from micro.dem.scene import (TIO2_DENSITY, AuditWarning, Box, Effects, Particles, Scene, Servo,
                              SizeDistribution, Wall, contact_time, kernel_contact_model)
+from micro.dem.state import State
 from micro.dem.walls import segment
+from micro.scenes.cell import ShearRecord
 from micro.scenes.scaling import Scaling, scale_for_shear, steps_per_unit_strain
 from micro.validation import ParameterError, finite, in_range, positive
 
@@ -135,26 +143,6 @@ def _area_fraction(porosity, area_fraction) -> float:
     return in_range("area_fraction", area_fraction, 0.5, 0.9)
 
 
-def _fit_into_cell(position, radius, width, height, tolerance, sweeps=3000):
-    """Move discs into 0 <= x +- r <= width, 0 <= y - r, y + r <= height and push overlapping
-    pairs apart (Jacobi sweeps, :func:`micro.dem.packing._push_apart`) until the largest pair
-    overlap is below ``tolerance`` [m] or ``sweeps`` run out. Returns the largest overlap."""
-    box = np.array([0.0, 0.0, width, height, 0.0, 0.0, 0.0, 0.0])
-    skin = 0.3 * 2.0 * float(radius.mean())
-    worst = math.inf
-    for sweep in range(sweeps):
-        np.clip(position[:, 0], radius, width - radius, out=position[:, 0])
-        np.clip(position[:, 1], radius, height - radius, out=position[:, 1])
-        if sweep % 10 == 0:
-            pi, pj = build_pairs(position, radius, box, skin)
-        worst = _push_apart(position, radius, pi, pj, box, 0.8)
-        if worst < tolerance:
-            break
-    np.clip(position[:, 0], radius, width - radius, out=position[:, 0])
-    np.clip(position[:, 1], radius, height - radius, out=position[:, 1])
-    return worst
-
-
 def _walls(width, y_gap, y_top, lid_y, drive, servo, rim) -> tuple:
     """The eight walls in the index order of :class:`JenikeGeometry` (module docstring)."""
     below = -2.0 * y_gap
@@ -176,14 +164,14 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
                 density: float = TIO2_DENSITY, height_ratio: float = ASTM_HEIGHT_RATIO,
                 shear_zone_diameters: float = 10.0, relaxation_contacts: float = 2.0,
                 lid_speed: float = 1e-2, max_overlap: float = 1e-2,
-                name: str = "jenike") -> tuple[Scene, JenikeGeometry]:
+                name: str = "jenike") -> "JenikeCell":
     """A 2D Jenike cell of ``n_particles`` discs under the lid stress ``sigma`` [Pa].
 
     ``model`` holds the physical contact parameters; with ``kappa_s`` (default 1e3) it is scaled
     by :func:`micro.scenes.scaling.scale_for_shear` to the stiffness number
     kappa_s = k1 / (sigma L_z); ``kappa_s=None`` takes it as given. The drive velocity
     v = gamma_dot h_s follows from the inertial number ``inertial`` (module docstring); the scene
-    is built with the drive on (use :func:`set_drive` to consolidate first). The lid's servo has
+    is built with the drive on (:meth:`JenikeCell.consolidate` stops it). The lid's servo has
     relaxation time ``relaxation_contacts`` t_c and approach speed ``lid_speed`` d / t_c.
     The default 2 t_c is faster than the engine's 10 t_c: the servo's force lag behind a
     dilatancy rate v_dil is dF / F* = k_wall tau v_dil / F*, which grows like sqrt(kappa_s) I;
@@ -192,7 +180,8 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     with 1.5-3 t_c (stable; the mean over 1 d of travel scatters by up to +-16 %).
     ``porosity`` eps or ``area_fraction`` phi = 1 - eps (exactly one) sets the packing area;
     the random packing (:func:`micro.dem.packing.random_packing`) is moved into the cell and
-    its overlaps relaxed to below ``max_overlap`` d. Returns ``(scene, geometry)``.
+    its overlaps relaxed to below ``max_overlap`` d. Returns the :class:`JenikeCell` (scene and
+    geometry).
     """
     if not isinstance(model, ContactModel):
         raise ParameterError("model", model, "a ContactModel")
@@ -217,7 +206,7 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     width, height = (float(v) for v in periodic.length)
     position = np.array(packing.position)
     d = packing.mean_diameter
-    worst = _fit_into_cell(position, packing.radius, width, height, max_overlap * d)
+    worst = fit_into_cell(position, packing.radius, width, height, max_overlap * d)
     if worst > max_overlap * d:
         warnings.warn(f"the fill left overlaps up to {worst / d:.3g} d (max_overlap = "
                       f"{max_overlap:g} d): a plastic law stores them as a preload, so the "
@@ -260,7 +249,7 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
                               y_gap=y_gap, y_top=y_top, thickness=packing.thickness,
                               diameter=d, drive_velocity=drive, shear_zone_height=zone,
                               scaling=scaling)
-    return scene, geometry
+    return JenikeCell(scene, geometry)
 
 
 def set_drive(engine, geometry: JenikeGeometry, velocity: float) -> None:
@@ -270,20 +259,6 @@ def set_drive(engine, geometry: JenikeGeometry, velocity: float) -> None:
     v = finite("velocity", velocity)
     for k in geometry.upper_ring:
         engine.state.wall_velocity[k, 0] = v
-
-
-def with_lid_stress(engine: Engine, geometry: JenikeGeometry, sigma: float) -> Engine:
-    """A new engine that continues ``engine``'s state (same clock, dt, drive and history) with
-    the lid's servo aiming at ``sigma`` [Pa]: the target force F* = sigma W L_z lives in the
-    state's servo table, rebuilt from the scene, so a scene with the new Servo continues the
-    state (the Jenike counterpart of :func:`micro.scenes.periodic_shear.with_normal_stress`)."""
-    positive("sigma", sigma)
-    scene = engine.scene
-    lid = scene.walls[geometry.lid]
-    walls = list(scene.walls)
-    walls[geometry.lid] = dataclasses.replace(lid, servo=dataclasses.replace(lid.servo,
-                                                                             stress=sigma))
-    return engine.continue_with(scene.replace(walls=tuple(walls)))
 
 
 def jenike_measurements(engine, geometry: JenikeGeometry) -> JenikeReading:
@@ -305,24 +280,10 @@ def jenike_measurements(engine, geometry: JenikeGeometry) -> JenikeReading:
                          lower_shear_force=lower)
 
 
-def consolidate(engine, geometry: JenikeGeometry, steps: int) -> JenikeReading:
-    """Hold the upper ring still (drive 0) for ``steps`` steps while the lid servo brings the
-    packing to sigma; the drive is left off. Returns the last reading."""
-    set_drive(engine, geometry, 0.0)
-    engine.advance(int(positive("steps", steps)), observe=False)
-    return jenike_measurements(engine, geometry)
-
-
-def shear(engine, geometry: JenikeGeometry, displacement: float, *,
-          samples_per_diameter: int = 50) -> dict:
-    """Drive the upper ring at ``geometry.drive_velocity`` until it has travelled a further
-    ``displacement`` [m]; read the cell ``samples_per_diameter`` times per mean diameter of
-    travel. Returns arrays [SI] keyed like :class:`JenikeReading` plus "step"."""
-    positive("displacement", displacement)
+def _drive(engine, geometry: JenikeGeometry, displacement: float, chunk: int):
+    """Drive the upper ring until it has travelled a further ``displacement`` [m], reading the
+    cell every ``chunk`` steps; returns (readings, steps)."""
     set_drive(engine, geometry, geometry.drive_velocity)
-    dt = engine.scene.dt
-    chunk = max(1, int(geometry.diameter / (geometry.drive_velocity * dt)
-                       / int(positive("samples_per_diameter", samples_per_diameter))))
     start = jenike_measurements(engine, geometry).shear_displacement
     rows, steps = [], []
     while True:
@@ -331,7 +292,100 @@ def shear(engine, geometry: JenikeGeometry, displacement: float, *,
         steps.append(engine.state.step)
         if rows[-1].shear_displacement - start >= displacement:
             break
-    out = {name: np.array([getattr(r, name) for r in rows])
-           for name in JenikeReading.__dataclass_fields__}
-    out["step"] = np.array(steps)
-    return out
+    return rows, steps
+
+
+@dataclass(frozen=True)
+class JenikeCell:
+    """A built Jenike cell: the scene and its :class:`JenikeGeometry` (dimensions, drive, wall
+    indices, scaling record).
+
+    The cell protocol (:class:`micro.scenes.cell.Cell`), with the record of :meth:`shear`:
+    strain = u / h_s (ring displacement u from its start position over the shear-zone height
+    h_s), tau = F_s / (W L_z), sigma = the lid stress F_N / (W L_z) [Pa], height = the lid
+    height [m]; extras: the other fields of :class:`JenikeReading` and the step."""
+
+    scene: Scene
+    geometry: JenikeGeometry
+
+    @property
+    def scaling(self) -> Scaling:
+        return self.geometry.scaling
+
+    @property
+    def sigma(self) -> float:
+        """The lid stress [Pa] the cell was built for (its lid servo's target)."""
+        return self.scene.walls[self.geometry.lid].servo.stress
+
+    @property
+    def diameter(self) -> float:
+        """Mean disc diameter d [m]."""
+        return self.geometry.diameter
+
+    @property
+    def shear_zone_height(self) -> float:
+        """h_s [m]: the height over which a ring displacement u counts as the strain u / h_s."""
+        return self.geometry.shear_zone_height
+
+    def engine(self, state_arrays: dict | None = None, *, threads: int = 1) -> Engine:
+        """A fresh engine of the cell (drive on), or one continuing ``state_arrays`` (its wall
+        velocities, i.e. the drive, included) under its scene."""
+        if state_arrays is None:
+            return Engine(self.scene, threads=threads)
+        return Engine(self.scene, threads=threads,
+                      state=State.from_arrays(self.scene, state_arrays))
+
+    def reading(self, engine) -> JenikeReading:
+        """:func:`jenike_measurements` of ``engine``."""
+        return jenike_measurements(engine, self.geometry)
+
+    def with_normal_stress(self, engine: Engine, sigma: float) -> Engine:
+        """A new engine that continues ``engine``'s state (same clock, dt, drive and history)
+        with the lid's servo aiming at ``sigma`` [Pa]: the target force F* = sigma W L_z lives in
+        the state's servo table, rebuilt from the scene, so a scene with the new Servo continues
+        the state (at the same stress it continues bit-identically)."""
+        positive("sigma", sigma)
+        scene = engine.scene
+        lid = scene.walls[self.geometry.lid]
+        walls = list(scene.walls)
+        walls[self.geometry.lid] = dataclasses.replace(
+            lid, servo=dataclasses.replace(lid.servo, stress=sigma))
+        return engine.continue_with(scene.replace(walls=tuple(walls)))
+
+    def consolidate(self, engine: Engine, steps: int) -> Engine:
+        """Hold the upper ring still (drive 0) for ``steps`` steps while the lid servo brings
+        the packing to its target; the drive is left off (:meth:`shear` and :meth:`travel`
+        switch it on). Returns ``engine``, advanced in place (:meth:`reading` reads it)."""
+        set_drive(engine, self.geometry, 0.0)
+        engine.advance(int(positive("steps", steps)), observe=False)
+        return engine
+
+    def shear(self, engine: Engine, strain: float, samples: int) -> ShearRecord:
+        """Drive the ring a further u = ``strain`` h_s, read in chunks of max(1, int(u /
+        (v dt) / samples)) steps (about ``samples`` readings)."""
+        g = self.geometry
+        displacement = positive("strain", strain) * g.shear_zone_height
+        samples = int(positive("samples", samples))
+        chunk = max(1, int(displacement / (g.drive_velocity * engine.scene.dt) / samples))
+        rows, steps = _drive(engine, g, displacement, chunk)
+        column = {name: np.array([getattr(r, name) for r in rows])
+                  for name in JenikeReading.__dataclass_fields__}
+        return ShearRecord(strain=column["shear_displacement"] / g.shear_zone_height,
+                           tau=column.pop("tau"), sigma=column.pop("sigma_lid"),
+                           height=column.pop("lid_height"),
+                           extras={**column, "step": np.array(steps)})
+
+    def travel(self, engine: Engine, displacement: float, *,
+               samples_per_diameter: int = 50) -> dict:
+        """Drive the upper ring at ``geometry.drive_velocity`` until it has travelled a further
+        ``displacement`` [m]; read the cell ``samples_per_diameter`` times per mean diameter of
+        travel. Returns arrays [SI] keyed like :class:`JenikeReading` plus "step"."""
+        g = self.geometry
+        positive("displacement", displacement)
+        chunk = max(1, int(g.diameter / (g.drive_velocity * engine.scene.dt)
+                           / int(positive("samples_per_diameter", samples_per_diameter))))
+        rows, steps = _drive(engine, g, displacement, chunk)
+        out = {name: np.array([getattr(r, name) for r in rows])
+               for name in JenikeReading.__dataclass_fields__}
+        out["step"] = np.array(steps)
+        return out

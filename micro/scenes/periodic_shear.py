@@ -8,6 +8,11 @@ number kappa_s, the shear rate from the target inertial number I; the scaling re
 with the cell. Measured on the cell: sigma = sigma_yy and tau = -sigma_xy (compression
 positive; the cell shears with velocity +x at the top, so the particles carry a negative
 sigma_xy in this sign convention), the shear strain gamma = gamma_dot t.
+
+:class:`ShearCell` implements the cell protocol (:class:`micro.scenes.cell.Cell`): a fresh or
+continued engine, a new normal-stress target (:func:`with_normal_stress`), consolidation with
+the shear stopped (the height servo still on) and shear at the cell's rate, sampled into a
+:class:`~micro.scenes.cell.ShearRecord`.
 """
 
 from __future__ import annotations
@@ -20,17 +25,79 @@ from micro.contact.parameters import ContactModel
 from micro.dem.engine import Engine
 from micro.dem.packing import random_packing
 from micro.dem.scene import Effects, LeesEdwards, Scene
+from micro.dem.state import State
+from micro.scenes.cell import ShearRecord, strain_origin
 from micro.scenes.scaling import Scaling, scale_for_shear
 from micro.validation import ParameterError, in_range, positive
 
 
 @dataclass(frozen=True)
 class ShearCell:
-    """A built periodic shear cell: the scene and its scaling record."""
+    """A built periodic shear cell: the scene, its scaling record (None for a cell rebuilt
+    from a scene alone, :meth:`from_scene`) and the target normal stress sigma [Pa].
+
+    The cell protocol (:class:`micro.scenes.cell.Cell`), with the record of
+    :meth:`shear`: strain gamma = gamma_dot (t - t_0) with t_0 the time of the engine's first
+    shear sample, tau = -sigma_xy, sigma = sigma_yy [Pa], height = the box height L_y [m];
+    extras: the coordination number."""
 
     scene: Scene
-    scaling: Scaling
+    scaling: Scaling | None
     sigma: float
+
+    @classmethod
+    def from_scene(cls, scene: Scene, scaling: Scaling | None = None) -> "ShearCell":
+        """The cell of a periodic scene, e.g. a checkpoint's ``Scene.from_json(...)``; sigma is
+        the target of its height servo."""
+        le = scene.lees_edwards
+        if le is None or le.normal_stress is None:
+            raise ParameterError("scene", scene, "a stress-controlled Lees-Edwards scene")
+        return cls(scene, scaling, float(le.normal_stress))
+
+    @property
+    def shear_rate(self) -> float:
+        """gamma_dot [1/s] of the cell."""
+        return self.scene.lees_edwards.shear_rate
+
+    def engine(self, state_arrays: dict | None = None, *, threads: int = 1) -> Engine:
+        """A fresh engine of the cell, or one continuing ``state_arrays`` under its scene."""
+        if state_arrays is None:
+            return Engine(self.scene, threads=threads)
+        return Engine(self.scene, threads=threads,
+                      state=State.from_arrays(self.scene, state_arrays))
+
+    def with_normal_stress(self, engine: Engine, sigma: float) -> Engine:
+        """:func:`with_normal_stress` at the engine's shear rate."""
+        return with_normal_stress(engine, sigma)
+
+    def consolidate(self, engine: Engine, steps: int) -> Engine:
+        """Stop the shear (rate 0) for ``steps`` steps while the height servo relaxes the cell
+        to its current target; returns an engine continuing that state at the cell's shear
+        rate, ready for :meth:`shear`."""
+        target = engine.scene.lees_edwards.normal_stress
+        still = with_normal_stress(engine, target, shear_rate=0.0)
+        still.advance(int(positive("steps", steps)))
+        return with_normal_stress(still, target, shear_rate=self.shear_rate)
+
+    def shear(self, engine: Engine, strain: float, samples: int) -> ShearRecord:
+        """Shear ``engine`` (at its rate, > 0) by a further ``strain``: max(round(strain /
+        (gamma_dot dt)), samples) steps, sampled every 1 / samples of them."""
+        positive("strain", strain)
+        samples = int(positive("samples", samples))
+        rate = engine.scene.lees_edwards.shear_rate
+        if not rate > 0.0:
+            raise ParameterError("engine", f"an engine at shear rate {rate!r} 1/s",
+                                 "a shearing engine (consolidate returns one at the cell's rate)")
+        steps = max(int(round(strain / (rate * engine.scene.dt))), samples)
+        series = engine.run(steps, sample_every=max(steps // samples, 1))
+        time = np.array([row["time"] for row in series])
+        origin = strain_origin(engine, float(time[0]))
+        return ShearRecord(strain=rate * (time - origin),
+                           tau=-np.array([row["stress_xy"] for row in series]),
+                           sigma=np.array([row["stress_yy"] for row in series]),
+                           height=np.array([row["box_height"] for row in series]),
+                           extras={"coordination": np.array([row["coordination"]
+                                                             for row in series])})
 
 
 def periodic_shear_cell(model: ContactModel, *, sigma: float, particles: int = 200,

@@ -49,7 +49,7 @@ def porosity_of(engine: Engine) -> float:
     return 1.0 - float(np.pi * np.sum(state.radius**2)) / float(lx * ly)
 
 
-def _consolidate(cell: ShearCell, mu: float, contact_times: float) -> Engine:
+def _trial_consolidation(cell: ShearCell, mu: float, contact_times: float) -> Engine:
     contact = cell.scene.contact
     friction = contact.friction
     temporary = dataclasses.replace(contact, friction=dataclasses.replace(friction, mu_s=mu,
@@ -81,7 +81,7 @@ def prepare_packing(model: ContactModel, *, sigma: float, porosity: float,
     engines = {}
 
     def reached(mu):
-        engine = _consolidate(cell, mu, consolidation_contacts)
+        engine = _trial_consolidation(cell, mu, consolidation_contacts)
         trials.append((float(mu), porosity_of(engine)))
         engines[float(mu)] = engine
         return trials[-1][1]

@@ -1,32 +1,38 @@
-"""The shear-test protocol on a periodic shear cell: preshear to steady state, then shear
-points at reduced normal stress, in parallel (ASTM D6128 / D6773 logic, docs/physics.md section 8).
+"""The shear-test protocol on any shear cell (:class:`micro.scenes.cell.Cell`): preshear to
+steady state, then shear points at reduced normal stress (ASTM D6128 / D6773 logic,
+docs/physics.md section 8).
 
-1. Preshear at sigma_pre: shear in chunks of ``chunk_strain`` until tau reaches steady state by
-   the rule of :func:`micro.scenes.protocol.steady_state` (relative drift and half-difference
-   of tau over a strain window); tau_pre is the window mean. The preshear end state is the
-   checkpoint every shear point starts from (``scene`` JSON + state arrays, picklable).
-2. Each shear point: from the preshear checkpoint, the shear stops and the height servo
-   relaxes the cell to sigma_sh < sigma_pre for ``relax_contacts`` contact times (the normal
-   load is reduced before shearing, as in the test), then the cell shears for
-   ``failure_strain``; the failure stress is
+1. Preshear at sigma_pre (the cell's sigma): :meth:`Cell.shear` in chunks of ``chunk_strain``
+   from a fresh engine until tau reaches steady state by the rule of
+   :func:`micro.scenes.protocol.steady_state` (relative drift and half-difference of tau over a
+   strain window); tau_pre is the window mean. The preshear end state is the checkpoint every
+   shear point starts from (state arrays, plain data; with the cell, a frozen dataclass, it is
+   picklable).
+2. Each shear point: from the preshear checkpoint, :meth:`Cell.with_normal_stress` aims the
+   normal-stress control at sigma_sh < sigma_pre and :meth:`Cell.consolidate` holds the cell
+   still for ``relax_contacts`` contact times (the normal load is reduced before shearing, as
+   in the test), then the cell shears for ``failure_strain``; the failure stress is
    :func:`micro.scenes.protocol.peak` (a peak if tau falls by ``drop`` after it, else the
-   plateau). The points run through a ``concurrent.futures`` executor (a process pool by
-   default; any executor, e.g. ``dask.distributed.Client(...).get_executor()``, can be passed).
-   sigma of a point is the mean measured sigma_yy over the failure window, so the servo's
-   residual error does not bias the locus.
+   plateau). The points run through any ``concurrent.futures`` executor that is passed (a
+   process pool, ``dask.distributed.Client(...).get_executor()``, ...), else one after another
+   in this process. sigma of a point is the mean measured sigma over the failure window, so the
+   servo's residual error does not bias the locus.
+
+The cells read strain, tau and sigma differently (periodic: gamma, -sigma_xy, sigma_yy; Jenike:
+ring displacement / shear-zone height, the ring's shear force and the lid stress per area;
+biaxial: axial strain and the top of the Mohr circle, :mod:`micro.scenes.cell`).
 """
 
 from __future__ import annotations
 
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
-
 
 from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
-from micro.scenes.periodic_shear import ShearCell, shear_record, with_normal_stress
+from micro.scenes.cell import Cell, ShearRecord
 from micro.scenes.protocol import Failure, SteadyState, peak, steady_state
 from micro.validation import ParameterError, positive
 
@@ -68,27 +74,20 @@ class YieldTest:
         return [(p.sigma, p.tau) for p in self.points]
 
 
-def _run_strain(engine: Engine, strain: float, samples: int) -> list[dict]:
-    rate = engine.scene.lees_edwards.shear_rate
-    steps = max(int(round(strain / (rate * engine.scene.dt))), samples)
-    return engine.run(steps, sample_every=max(steps // samples, 1))
-
-
-def preshear(cell: ShearCell, *, max_strain: float = 2.0, chunk_strain: float = 0.05,
+def preshear(cell: Cell, *, max_strain: float = 2.0, chunk_strain: float = 0.05,
              window: float = 0.2, tolerance: float = 0.03, samples_per_chunk: int = 25,
-             threads: int = 1) -> tuple[Engine, dict, SteadyState]:
-    """Shear ``cell`` at its sigma until steady state; returns (engine, record, steady)."""
+             threads: int = 1) -> tuple[Engine, ShearRecord, SteadyState]:
+    """Shear a fresh engine of ``cell`` at its sigma until steady state; returns (engine,
+    record, steady)."""
     positive("max_strain", max_strain)
-    engine = Engine(cell.scene, threads=threads)
-    rate = cell.scene.lees_edwards.shear_rate
-    series: list[dict] = []
+    engine = cell.engine(threads=threads)
+    records: list[ShearRecord] = []
     strain = 0.0
     while strain < max_strain:
-        series += _run_strain(engine, chunk_strain, samples_per_chunk)
+        records.append(cell.shear(engine, chunk_strain, samples_per_chunk))
         strain += chunk_strain
-        record = shear_record(series, rate)
-        state = steady_state(record["strain"], record["tau"], window=window,
-                             tolerance=tolerance)
+        record = ShearRecord.concatenate(records)
+        state = steady_state(record.strain, record.tau, window=window, tolerance=tolerance)
         if state.reached:
             return engine, record, state
     raise ParameterError("max_strain", max_strain,
@@ -97,32 +96,31 @@ def preshear(cell: ShearCell, *, max_strain: float = 2.0, chunk_strain: float = 
                          f"max_strain or the tolerance")
 
 
-def shear_point(scene_json: str, arrays: dict, sigma: float, failure_strain: float,
+def shear_point(cell: Cell, arrays: dict, sigma: float, failure_strain: float,
                 samples: int, smoothing: float, drop: float,
                 relax_contacts: float = 100.0) -> YieldPoint:
-    """Shear from a preshear checkpoint at the normal stress ``sigma`` [Pa] to failure.
+    """Shear ``cell`` from a preshear checkpoint (its state ``arrays``) at the normal stress
+    ``sigma`` [Pa] to failure.
 
-    Module-level and built from plain data so that it runs in any executor's worker."""
-    scene = Scene.from_json(scene_json)
-    engine = Engine(scene, state=State.from_arrays(scene, arrays))
-    rate = scene.lees_edwards.shear_rate
-    still = with_normal_stress(engine, sigma, shear_rate=0.0)
-    still.advance(int(relax_contacts * scene.steps_per_contact))
-    engine = with_normal_stress(still, sigma, shear_rate=rate)
-    series = _run_strain(engine, failure_strain, samples)
-    record = shear_record(series, scene.lees_edwards.shear_rate)
-    failure: Failure = peak(record["strain"], record["tau"], smoothing=smoothing, drop=drop)
-    window = record["strain"] >= min(failure.strain, record["strain"][-1]) - smoothing
-    return YieldPoint(sigma=float(record["sigma"][window].mean()), tau=failure.tau,
+    Module-level and built from plain, picklable data (the frozen cell and the arrays) so that
+    it runs in any executor's worker."""
+    engine = cell.engine(arrays)
+    engine = cell.with_normal_stress(engine, sigma)
+    engine = cell.consolidate(engine, int(relax_contacts * cell.scene.steps_per_contact))
+    record = cell.shear(engine, failure_strain, samples)
+    strain = record.strain - record.strain[0]
+    failure: Failure = peak(strain, record.tau, smoothing=smoothing, drop=drop)
+    window = strain >= min(failure.strain, strain[-1]) - smoothing
+    return YieldPoint(sigma=float(record.sigma[window].mean()), tau=failure.tau,
                       kind=failure.kind, strain=failure.strain, target_sigma=float(sigma))
 
 
 @dataclass(frozen=True)
 class Presheared:
     """The preshear end state as plain, picklable data: the checkpoint (scene JSON, state
-    arrays) every shear point starts from, the shear record (arrays [SI]), the steady-state
-    detection, sigma_pre (mean measured sigma_yy over the steady window) [Pa] and the wall
-    time [s]."""
+    arrays) every shear point starts from, the shear record (:meth:`ShearRecord.as_dict
+    <micro.scenes.cell.ShearRecord.as_dict>`, arrays [SI]), the steady-state detection,
+    sigma_pre (mean measured sigma over the steady window) [Pa] and the wall time [s]."""
 
     scene_json: str
     arrays: dict = field(repr=False)
@@ -132,22 +130,23 @@ class Presheared:
     seconds: float
 
 
-def presheared(cell: ShearCell, **preshear_options) -> Presheared:
+def presheared(cell: Cell, **preshear_options) -> Presheared:
     """:func:`preshear` ``cell`` and keep its end state as plain data."""
     start = time.perf_counter()
     engine, record, steady = preshear(cell, **preshear_options)
-    window = record["strain"] >= steady.strain - preshear_options.get("window", 0.2)
+    window = record.strain >= steady.strain - preshear_options.get("window", 0.2)
     return Presheared(scene_json=engine.scene.to_json(), arrays=engine.state.arrays(),
-                      record=record, steady=steady,
-                      sigma_pre=float(record["sigma"][window].mean()),
+                      record=record.as_dict(), steady=steady,
+                      sigma_pre=float(record.sigma[window].mean()),
                       seconds=time.perf_counter() - start)
 
 
-def yield_test(cell: ShearCell, shear_sigmas, *, executor: Executor | None = None,
+def yield_test(cell: Cell, shear_sigmas, *, executor: Executor | None = None,
                failure_strain: float = 0.3, samples: int = 150, smoothing: float = 0.03,
                drop: float = 0.03, **preshear_options) -> YieldTest:
     """Preshear ``cell`` at its sigma, then one shear point per sigma in ``shear_sigmas``
-    (each < sigma_pre), run through ``executor`` (default: a process pool)."""
+    (each < sigma_pre), run through ``executor`` if one is given, else one after another in
+    this process."""
     sigmas = [positive("shear_sigmas", s) for s in shear_sigmas]
     for value in sigmas:
         if value >= cell.sigma:
@@ -155,18 +154,16 @@ def yield_test(cell: ShearCell, shear_sigmas, *, executor: Executor | None = Non
                                  f"< sigma_pre = {cell.sigma:g} Pa (shear points lie below the "
                                  f"preshear stress)")
     pre = presheared(cell, **preshear_options)
-    own = executor is None
-    executor = executor or ProcessPoolExecutor(max_workers=min(len(sigmas), 2) or 1)
     start = time.perf_counter()
-    try:
-        futures = [executor.submit(shear_point, pre.scene_json, pre.arrays, s, failure_strain,
-                                   samples, smoothing, drop) for s in sigmas]
+    arguments = [(cell, pre.arrays, s, failure_strain, samples, smoothing, drop) for s in sigmas]
+    if executor is None:
+        points = tuple(shear_point(*a) for a in arguments)
+    else:
+        futures = [executor.submit(shear_point, *a) for a in arguments]
         points = tuple(future.result() for future in futures)
-    finally:
-        if own:
-            executor.shutdown()
     return YieldTest(preshear=(pre.sigma_pre, pre.steady.tau), steady_strain=pre.steady.strain,
                      points=points, preshear_seconds=pre.seconds,
                      points_seconds=time.perf_counter() - start,
-                     scaling=cell.scaling.to_dict(), preshear_record=pre.record,
+                     scaling={} if cell.scaling is None else cell.scaling.to_dict(),
+                     preshear_record=pre.record,
                      preshear_checkpoint=(pre.scene_json, pre.arrays))

@@ -15,7 +15,8 @@
    all shear points, run in parallel through a process pool or a dask.distributed cluster. The
    same packing seed for every set (common random numbers) keeps the differences between sets
    free of packing-to-packing scatter. Every finished run is stored in ``runs/``
-   (:mod:`studies.run_store`): an interrupted pipeline rerun with the same options reuses them.
+   (:class:`studies.runner.Runner`): an interrupted pipeline rerun with the same options reuses
+   them.
 4. **Homogenization**: yield locus per set (:func:`homogenize.yield_locus.evaluate`: phi_lin,
    cohesion, sigma_c, sigma_1, ffc with the DEM-scatter intervals), the band of the loci, the
    coarse-grained fields of the central presheared cell (Gaussian w = d/2 on a d/4 grid, at
@@ -39,7 +40,6 @@ shear stresses of the low and high sets at the same normal stresses.
 from __future__ import annotations
 
 import math
-import shutil
 import sys
 import time
 import warnings
@@ -67,13 +67,12 @@ from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.dem.vtk import export
 from studies.afm_fit import add_afm_options, bond_number, check_afm_options, plot as afm_figure
-from studies.common import (add_executor_options, executor_for, headline, output_folder, parser,
-                            write_json)
 from studies.pipeline import report
-from studies.pipeline.runs import point_run, preshear_run, warm_up
+from studies.pipeline.runs import preshear_spec, yield_runs
 from studies.pipeline.uncertainty import (NOMINAL_AREA_FRACTION, NOMINAL_COORDINATION,
                                           parameter_sets, typical_contact_force)
-from studies.run_store import RunStore, code_version, progress_bar, run_all
+from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
+                            write_json)
 
 SIGMA_PRE = 3e3      # Pa
 DIAMETER = 3e-6      # m, mean disc diameter of the cells (and their thickness L_z)
@@ -124,9 +123,7 @@ def _arguments(argv):
                            help="packing seed (all parameter sets)")
     arguments.add_argument("--particles", type=integer(16, 20000), default=None,
                            help="discs per cell (default: the mode's, 200; quick 100)")
-    arguments.add_argument("--fresh", action="store_true",
-                           help="delete the stored runs in OUT/runs first (no reuse)")
-    add_executor_options(arguments)
+    add_run_options(arguments, store=True)
     options = arguments.parse_args(argv)
     check_afm_options(arguments, options)
     return options
@@ -139,8 +136,8 @@ def _fit(options):
         warnings.simplefilter("always", ImplausibleDataWarning)
         data = load_sample() if options.afm is None else read_pull_off_csv(options.afm)
         fit = fit_pull_off(data, None, options.k1, options.k2,
-                           bootstrap_replicates=MODES["quick" if options.quick else
-                                                     "default"].bootstrap)
+                           bootstrap_replicates=by_mode(options, MODES["default"],
+                                                        MODES["quick"]).bootstrap)
     notes = []
     for warning in caught:
         if issubclass(warning.category, ImplausibleDataWarning):
@@ -345,56 +342,34 @@ def _failures(chains, fem, field_error):
     return out
 
 
-def _dem_runs(options, mode, particles, fit, sets, store, pool):
+def _dem_runs(options, mode, particles, fit, sets, runner):
     """All preshears, then all shear points of the sets that reached a steady state; returns
     (preshear results, shear-point results per set)."""
     base = {"k1": fit.k1, "k2": fit.k2, "phi_f": fit.phi_f, "mu": options.mu,
             "restitution": 0.5, "particles": particles, "seed": options.seed,
             "inertial": mode.inertial, "kappa_s": 1e3, "sigma_pre": SIGMA_PRE, "max_strain": 2.0}
-    pre_specs = [dict(base, f0=s.f0, kc=s.kc) for s in sets]
-    pre_code = code_version(preshear_run)
-    with progress_bar(len(sets) * (1 + len(mode.fractions)), "DEM runs") as bar:
-        if any(store.load("preshear", spec, pre_code) is None for spec in pre_specs):
-            warm_up(pre_specs[0])
-        pres = run_all(preshear_run, "preshear", pre_specs, store, pool, progress=bar)
-        point_specs, point_args, owner = [], [], []
-        for k, (spec, pre) in enumerate(zip(pre_specs, pres)):
-            if not _ok(pre):
-                bar.update(len(mode.fractions))
-                continue
-            for fraction in mode.fractions:
-                point = {"preshear": store.key("preshear", spec, pre_code),
-                         "sigma": fraction * SIGMA_PRE, "failure_strain": mode.failure_strain,
-                         "samples": 150, "smoothing": 0.03, "drop": 0.03}
-                point_specs.append(point)
-                point_args.append((point, {"scene_json": pre["scene_json"],
-                                           "arrays": pre["arrays"]}))
-                owner.append(k)
-        done = run_all(point_run, "point", point_specs, store, pool, arguments=point_args,
-                       progress=bar)
-    points = [[p for p, k in zip(done, owner) if k == j] for j in range(len(sets))]
-    return pres, points
+    tests = yield_runs(runner, [preshear_spec(**base, f0=s.f0, kc=s.kc) for s in sets],
+                       mode.fractions, mode.failure_strain)
+    return [t.pre for t in tests], [t.points for t in tests]
 
 
 def main(argv=None):
     options = _arguments(argv)
-    mode = MODES["quick" if options.quick else "default"]
+    mode = by_mode(options, MODES["default"], MODES["quick"])
     particles = options.particles or mode.particles
     start = time.perf_counter()
     data, source, fit, data_warnings = _fit(options)     # user errors end here, nothing written
     force = typical_contact_force(SIGMA_PRE, DIAMETER, DIAMETER)
     sets = parameter_sets(fit, force, conjugate=mode.conjugate)
 
-    with executor_for(options.scheduler, options.workers) as pool:
+    runner = Runner.from_options(options, store=options.out / "runs", progress="DEM runs")
+    with runner:
         out = output_folder(options.out, OWNED)
-        if options.fresh and (out / "runs").exists():
-            shutil.rmtree(out / "runs")
-        store = RunStore(out / "runs")
         afm_figure(fit, out / "afm_fit.png", f"AFM pull-off fit: {Path(source).name}")
         report.contact_law_figure(fit, sets[:3], force, out / "contact_law.png")
         print(f"AFM fit: f0 = {fit.f0:.4g} N, kc = {fit.kc:.4g} N/m; {len(sets)} parameter sets",
               flush=True)
-        pres, points = _dem_runs(options, mode, particles, fit, sets, store, pool)
+        pres, points = _dem_runs(options, mode, particles, fit, sets, runner)
     dem_seconds = time.perf_counter() - start
 
     chains = []
@@ -449,7 +424,7 @@ def main(argv=None):
                    for c in chains],
         "band": {k: v for k, v in band.items() if k not in ("sigma", "low", "high")},
         "fem": fem, "scaling": _scaling(pres), "particles": particles,
-        "runs": {"computed": store.computed, "reused": store.reused},
+        "runs": {"computed": runner.computed, "reused": runner.reused},
         "dem_seconds": dem_seconds, "wall_seconds": time.perf_counter() - start,
         "files": files}
     text = report.markdown(results, FIGURES, out)

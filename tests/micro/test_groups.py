@@ -173,8 +173,9 @@ def test_state_servo_uses_the_scene_collision_time():
 
 def test_jenike_lid_speed_uses_the_scene_collision_time():
     from micro.scenes.jenike import jenike_cell
-    scene, geometry = jenike_cell(120, model=table1_preset("cohesive_kc8e8"), sigma=3e3,
-                                  area_fraction=0.8, seed=1, lid_speed=0.01)
+    cell = jenike_cell(120, model=table1_preset("cohesive_kc8e8"), sigma=3e3,
+                       area_fraction=0.8, seed=1, lid_speed=0.01)
+    scene, geometry = cell.scene, cell.geometry
     lid = scene.walls[geometry.lid]
     assert lid.servo.max_speed == 0.01 * geometry.diameter / scene.collision_time
     assert geometry.scaling.inertial_number == groups.inertial_number(

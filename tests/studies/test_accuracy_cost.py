@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from studies import accuracy_cost, effect_cost
+from studies.runner import Runner
 
 pytestmark = pytest.mark.slow
 
@@ -75,15 +76,13 @@ def _numbers(result):
 
 def test_dask_executor_matches_process_pool():
     distributed = pytest.importorskip("distributed")
-    tasks = _tiny_sweep()
+    specs = accuracy_cost.run_specs(_tiny_sweep())
     with ProcessPoolExecutor(max_workers=2) as pool:
-        local = accuracy_cost.run_tasks(accuracy_cost.dem_task, tasks, pool,
-                                        cost=accuracy_cost.estimated_cost)
+        local = Runner(executor=pool).map(specs, cost=accuracy_cost.run_cost)
     with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        remote = accuracy_cost.run_tasks(accuracy_cost.dem_task, tasks, client.get_executor(),
-                                         cost=accuracy_cost.estimated_cost)
+        remote = Runner(executor=client.get_executor()).map(specs, cost=accuracy_cost.run_cost)
     for a, b in zip(local, remote):
         assert a["params"] == b["params"]
         np.testing.assert_allclose(_numbers(b), _numbers(a), rtol=1e-12, atol=0.0)

@@ -1,5 +1,6 @@
 """The pipeline end to end (quick mode on the shipped sample, three seeds), its resume, its
-output folder, its run store and the parameter sets that carry the AFM uncertainty.
+output folder and the parameter sets that carry the AFM uncertainty (its run store:
+test_runner.py).
 
 A DEM run is chaotic: another CPU or build gives another trajectory, so whether a seed's central
 locus is accepted or its FEM check passes is a sample, not a property of the code. The seed
@@ -27,7 +28,6 @@ from micro.contact import LudingParameters, pull_off_force
 from micro.validation import ParameterError
 from studies.pipeline.cli import FIGURES, main
 from studies.pipeline.uncertainty import parameter_sets, typical_contact_force
-from studies.run_store import RunStore, RunStoreWarning, checksum, code_version, run_all
 
 PNG = b"\x89PNG\r\n\x1a\n"
 SEEDS = (1, 2, 3)
@@ -207,81 +207,6 @@ def test_killing_the_pipeline_leaves_no_worker(tmp_path):
     finally:
         if parent.poll() is None:
             parent.kill()
-
-
-def test_run_store_distrusts_a_corrupt_file_a_foreign_spec_and_edited_data(tmp_path):
-    store = RunStore(tmp_path)
-    spec = {"seed": 1, "sigma": 3e3}
-    result = {"tau": 1.0, "curve": np.arange(3.0), "nested": {"scene": "x" * 100_000}}
-    store.save("point", spec, result, "code-a")
-    back = store.load("point", spec, "code-a")
-    assert back["tau"] == 1.0 and back["nested"]["scene"] == "x" * 100_000
-    assert np.array_equal(back["curve"], np.arange(3.0))
-    assert checksum(back) == checksum(result)
-    assert store.load("point", {"seed": 2, "sigma": 3e3}, "code-a") is None   # none stored
-    path = store.path("point", spec, "code-a")
-    with h5py.File(path, "r+") as handle:          # a value edited inside the run file
-        handle["result/curve"][1] = 7.0
-    with pytest.warns(RunStoreWarning, match=rf"{path.name}.*checksum"):
-        assert store.load("point", spec, "code-a") is None
-    with h5py.File(path, "r+") as handle:          # an attribute edited
-        handle["result/curve"][1] = 1.0
-        handle["result"].attrs["tau"] = "2.0"
-    with pytest.warns(RunStoreWarning, match="checksum"):
-        assert store.load("point", spec, "code-a") is None
-    path.write_bytes(b"not hdf5")
-    with pytest.warns(RunStoreWarning, match=rf"{path.name}.*cannot be read"):
-        assert store.load("point", spec, "code-a") is None
-    other = {"seed": 3}
-    store.save("point", other, {"tau": 2.0}, "code-a")
-    store.path("point", other, "code-a").rename(path)
-    with pytest.warns(RunStoreWarning, match="another spec"):
-        assert store.load("point", spec, "code-a") is None
-
-
-def test_run_store_keys_runs_by_the_code_that_made_them(tmp_path):
-    store = RunStore(tmp_path)
-    spec = {"x": 1.0}
-    store.save("square", spec, {"value": 1.0}, "old-code")
-    assert store.path("square", spec, "old-code") != store.path("square", spec, "new-code")
-    assert store.load("square", spec, "new-code") is None           # not reused after an edit
-    store.path("square", spec, "old-code").rename(store.path("square", spec, "new-code"))
-    with pytest.warns(RunStoreWarning, match="other code"):
-        assert store.load("square", spec, "new-code") is None
-
-
-def test_code_version_follows_the_source(tmp_path, monkeypatch):
-    import studies.run_store as run_store
-    module = tmp_path / "runner.py"
-    module.write_text("def f(spec):\n    return {'value': 1.0}\n")
-    function = type("F", (), {})()   # any object inspect maps to the file
-    monkeypatch.setattr(run_store.inspect, "getsourcefile", lambda _: str(module))
-    first = code_version(function)
-    module.write_text("def f(spec):\n    return {'value': 2.0}\n")
-    run_store._source_digest.cache_clear()
-    assert code_version(function) != first
-    run_store._source_digest.cache_clear()
-
-
-def _square(spec):
-    return {"value": spec["x"] ** 2}
-
-
-def test_run_all_keeps_order_counts_and_recomputes_after_a_checksum_mismatch(tmp_path):
-    from concurrent.futures import ThreadPoolExecutor
-    store = RunStore(tmp_path)
-    specs = [{"x": float(x)} for x in range(5)]
-    with ThreadPoolExecutor(2) as pool:
-        first = run_all(_square, "square", specs, store, pool)
-        again = run_all(_square, "square", specs, store, pool)
-        path = store.path("square", specs[2], code_version(_square))
-        with h5py.File(path, "r+") as handle:
-            handle["result"].attrs["value"] = "5.0"
-        with pytest.warns(RunStoreWarning, match=path.name):
-            third = run_all(_square, "square", specs, store, pool)
-    assert [r["value"] for r in first] == [r["value"] for r in again] == [0, 1, 4, 9, 16]
-    assert [r["value"] for r in third] == [0, 1, 4, 9, 16]
-    assert (store.computed, store.reused) == (6, 9)
 
 
 def test_parameter_sets_bracket_the_pull_off_interval():

@@ -91,7 +91,7 @@ def test_deep_overlap_threshold_closed_form(relative, deep):
 @pytest.mark.parametrize("build", [
     lambda: random_packing(64, 0.84, seed=3, max_overlap=0.01),
     lambda: periodic_shear_cell(MODEL, sigma=3e3).scene,
-    lambda: jenike_cell(200, model=MODEL, sigma=3e3, area_fraction=0.74, seed=1)[0]],
+    lambda: jenike_cell(200, model=MODEL, sigma=3e3, area_fraction=0.74, seed=1).scene],
     ids=["random_packing", "periodic_shear_cell", "jenike_cell"])
 def test_prepared_packings_have_no_deep_overlap(build):
     scene = build()

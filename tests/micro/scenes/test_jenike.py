@@ -14,8 +14,7 @@ import pytest
 from micro.contact import table1_preset
 from micro.dem.engine import Engine
 from micro.dem.scene import AuditWarning, Effects, Scene
-from micro.scenes.jenike import (ASTM_HEIGHT_RATIO, consolidate, jenike_cell,
-                                 jenike_measurements, set_drive, shear)
+from micro.scenes.jenike import ASTM_HEIGHT_RATIO, jenike_cell, jenike_measurements, set_drive
 from micro.validation import ParameterError
 
 SIGMA = 3e3                      # Pa
@@ -34,15 +33,17 @@ def _cell(**changes):
 
 @pytest.fixture(scope="module")
 def sheared():
-    scene, geometry = _cell()
-    engine = Engine(scene)
-    start = consolidate(engine, geometry, 60_000)
-    record = shear(engine, geometry, 6.0 * geometry.diameter)
-    return scene, geometry, engine, start, record
+    cell = _cell()
+    engine = cell.consolidate(cell.engine(), 60_000)
+    start = cell.reading(engine)
+    record = cell.travel(engine, 6.0 * cell.diameter)
+    return cell.scene, cell.geometry, engine, start, record
 
 
 def test_scene_builds_and_validates():
-    scene, g = _cell()
+    cell = _cell()
+    scene, g = cell.scene, cell.geometry
+    assert cell.sigma == SIGMA and cell.scaling is g.scaling
     d = g.diameter
     area = float(np.sum(np.pi * scene.particles.radius**2)) / 0.82
     assert math.isclose(g.width, math.sqrt(area / ASTM_HEIGHT_RATIO), rel_tol=1e-9)
@@ -128,7 +129,8 @@ def test_nothing_escapes_and_no_nan(sheared):
 
 
 def test_set_drive_holds_and_moves_the_ring():
-    scene, g = _cell()
+    cell = _cell()
+    scene, g = cell.scene, cell.geometry
     engine = Engine(scene)
     set_drive(engine, g, 0.0)
     engine.advance(200)

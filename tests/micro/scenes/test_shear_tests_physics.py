@@ -19,8 +19,7 @@ import pytest
 from micro.contact import table1_preset
 from micro.dem.engine import Engine
 from micro.dem.scene import Effects
-from micro.scenes.jenike import (consolidate, jenike_cell, jenike_measurements, shear,
-                                 with_lid_stress)
+from micro.scenes.jenike import jenike_cell, jenike_measurements
 from micro.scenes.periodic_shear import periodic_shear_cell, shear_record, with_normal_stress
 from micro.scenes.scaling import inertial_number
 
@@ -118,12 +117,12 @@ JENIKE_TRAVEL = 6.0   # d; the first 2 d are the dilatant transient (peak)
 
 @pytest.fixture(scope="module")
 def jenike_cohesionless():
-    scene, geometry = jenike_cell(JENIKE_N, model=HOOKE, sigma=SIGMA, porosity=0.18, seed=2,
-                                  inertial=1e-3, kappa_s=1e3, effects=COHESIONLESS)
-    engine = Engine(scene)
-    start = consolidate(engine, geometry, 60_000)
-    record = shear(engine, geometry, JENIKE_TRAVEL * geometry.diameter)
-    return geometry, start, record
+    cell = jenike_cell(JENIKE_N, model=HOOKE, sigma=SIGMA, porosity=0.18, seed=2,
+                       inertial=1e-3, kappa_s=1e3, effects=COHESIONLESS)
+    engine = cell.consolidate(cell.engine(), 60_000)
+    start = cell.reading(engine)
+    record = cell.travel(engine, JENIKE_TRAVEL * cell.diameter)
+    return cell.geometry, start, record
 
 
 @pytest.mark.slow
@@ -172,15 +171,16 @@ def largest_overlaps(engine):
     return float(pair), float(wall)
 
 
-def test_with_lid_stress_continues_the_run_and_sets_the_new_target():
-    """with_lid_stress is exact: at the same stress it continues bit-identically; a new stress
-    lands in the servo's target force F* = sigma W L_z."""
-    scene, geometry = jenike_cell(JENIKE_N, model=HOOKE, sigma=SIGMA, porosity=0.18, seed=2,
-                                  inertial=2e-3, effects=COHESIONLESS)
-    engine = Engine(scene)
+def test_with_normal_stress_continues_the_jenike_run_and_sets_the_new_target():
+    """JenikeCell.with_normal_stress is exact: at the same stress it continues bit-identically;
+    a new stress lands in the lid servo's target force F* = sigma W L_z."""
+    cell = jenike_cell(JENIKE_N, model=HOOKE, sigma=SIGMA, porosity=0.18, seed=2,
+                       inertial=2e-3, effects=COHESIONLESS)
+    scene, geometry = cell.scene, cell.geometry
+    engine = cell.engine()
     engine.advance(300)
-    same = with_lid_stress(engine, geometry, SIGMA)
-    low = with_lid_stress(engine, geometry, 300.0)
+    same = cell.with_normal_stress(engine, SIGMA)
+    low = cell.with_normal_stress(engine, 300.0)
     engine.advance(500)
     same.advance(500)
     assert np.array_equal(engine.state.position, same.state.position)
@@ -201,17 +201,17 @@ def cohesive_far_below():
     presheared at 3 kPa, lid stress cut to 300 Pa, 20,000 steps (~400 t_c) at rest, sheared.
     I = 2e-3 as in test_jenike.py: cheaper and harder on the servo than 1e-3 (its lag grows
     with the dilation rate)."""
-    scene, geometry = jenike_cell(JENIKE_N, model=table1_preset("cohesive_kc8e8"), sigma=SIGMA,
-                                  porosity=0.18, seed=2, inertial=2e-3, kappa_s=1e3)
-    engine = Engine(scene)
-    consolidate(engine, geometry, 60_000)
-    pre = shear(engine, geometry, PRESHEAR_TRAVEL * geometry.diameter)
+    cell = jenike_cell(JENIKE_N, model=table1_preset("cohesive_kc8e8"), sigma=SIGMA,
+                       porosity=0.18, seed=2, inertial=2e-3, kappa_s=1e3)
+    geometry = cell.geometry
+    engine = cell.consolidate(cell.engine(), 60_000)
+    pre = cell.travel(engine, PRESHEAR_TRAVEL * geometry.diameter)
     pre_overlaps = largest_overlaps(engine)
-    low = with_lid_stress(engine, geometry, COHESIVE_LOW)
-    relaxed = consolidate(low, geometry, 20_000)
+    low = cell.consolidate(cell.with_normal_stress(engine, COHESIVE_LOW), 20_000)
+    relaxed = cell.reading(low)
     records, overlaps = [], []
     for _ in range(int(2 * LOW_TRAVEL)):
-        records.append(shear(low, geometry, 0.5 * geometry.diameter))
+        records.append(cell.travel(low, 0.5 * geometry.diameter))
         overlaps.append(largest_overlaps(low))
     record = {key: np.concatenate([r[key] for r in records]) for key in records[0]}
     return {"geometry": geometry, "pre": pre, "pre_overlaps": pre_overlaps, "engine": low,
