@@ -38,10 +38,10 @@ import json
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
-from scipy import stats
 
 from ._checks import fail
 from .flow_function import flow_function, flowability  # noqa: F401  (re-export)
+from .linear_fit import line_fit
 from .mohr import steady_state_circle, tangent_circle_arrays, unconfined_yield_strength
 from .warren_spring import warren_spring  # noqa: F401  (re-export)
 
@@ -211,12 +211,15 @@ def _t_intervals(sig, tau, c, b, sp, tp, confidence, above=0.0):
     n = sig.size
     if n < 3:
         return {k: None for k in ("cohesion", "phi_lin", "sigma_c", "sigma_1", "ffc")}, None
-    fit = stats.linregress(sig, tau)
+    # standard errors and t factor of the least-squares line (homogenize.linear_fit); the
+    # intervals are centred on, and s_res taken about, the reported locus (c, b): the polyfit
+    # line with its round-off snapping
+    fit = line_fit(sig, tau, confidence)
     resid = tau - (c + b * sig)
     s_res = float(np.sqrt(resid @ resid / (n - 2)))
-    se_b, se_c = fit.stderr, fit.intercept_stderr
+    se_b, se_c = fit.slope_stderr, fit.intercept_stderr
     cov = np.array([[se_c**2, -sig.mean() * se_b**2], [-sig.mean() * se_b**2, se_b**2]])
-    t = stats.t.ppf(0.5 + confidence / 2, n - 2)
+    t = fit.t
     out = {"cohesion": (c - t * se_c, c + t * se_c),
            "phi_lin": tuple(float(np.degrees(np.arctan(x))) for x in (b - t * se_b, b + t * se_b))}
     hc = 1e-6 * max(abs(c), 1e-3 * sp * b)

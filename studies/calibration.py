@@ -95,9 +95,9 @@ from typing import Callable
 
 import matplotlib.pyplot as plt
 import numpy as np
-from scipy import stats
 from scipy.optimize import lsq_linear
 
+from homogenize.linear_fit import line_fit
 from homogenize.yield_locus import YieldLocus, evaluate, save_json
 from micro.cli import integer, real, run
 from micro.contact import LudingParameters, groups
@@ -423,14 +423,12 @@ def line_locus(sigma, tau, confidence: float = 0.95) -> dict:
     """Least-squares line tau = c + sigma tan(phi_lin) with t intervals (as in
     :func:`homogenize.yield_locus.evaluate`) and standard errors, for any sign of c and phi."""
     sigma, tau = np.asarray(sigma, dtype=float), np.asarray(tau, dtype=float)
-    fit = stats.linregress(sigma, tau)
-    t = stats.t.ppf(0.5 + confidence / 2, sigma.size - 2)
+    fit = line_fit(sigma, tau, confidence)
     b, c = float(fit.slope), float(fit.intercept)
-    se_b, se_c = float(fit.stderr), float(fit.intercept_stderr)
+    se_b, se_c = float(fit.slope_stderr), float(fit.intercept_stderr)
     return {"cohesion": c, "phi_lin": math.degrees(math.atan(b)),
-            "cohesion_interval": (c - t * se_c, c + t * se_c),
-            "phi_lin_interval": tuple(math.degrees(math.atan(v))
-                                      for v in (b - t * se_b, b + t * se_b)),
+            "cohesion_interval": fit.intercept_interval,
+            "phi_lin_interval": tuple(math.degrees(math.atan(v)) for v in fit.slope_interval),
             "cohesion_se": se_c, "phi_lin_se": math.degrees(se_b / (1.0 + b * b))}
 
 

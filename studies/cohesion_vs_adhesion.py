@@ -40,8 +40,8 @@ import time
 import h5py
 import matplotlib.pyplot as plt
 import numpy as np
-from scipy import stats
 
+from homogenize.linear_fit import line_fit
 from homogenize.yield_locus import evaluate
 from micro.cli import integer, one_line, run
 from micro.contact import LudingParameters, groups
@@ -138,13 +138,9 @@ def main(argv=None):
         return rows, relation
     f_min = np.array([r["f_min"] for r in rows])
     cohesion = np.array([r["cohesion"] for r in rows])
-    fit = stats.linregress(f_min, cohesion)
-    t = stats.t.ppf(0.975, len(rows) - 2)
-    relation = {"slope": fit.slope, "slope_interval": (fit.slope - t * fit.stderr,
-                                                       fit.slope + t * fit.stderr),
-                "intercept": fit.intercept,
-                "intercept_interval": (fit.intercept - t * fit.intercept_stderr,
-                                       fit.intercept + t * fit.intercept_stderr),
+    fit = line_fit(f_min, cohesion, confidence=0.95)
+    relation = {"slope": fit.slope, "slope_interval": fit.slope_interval,
+                "intercept": fit.intercept, "intercept_interval": fit.intercept_interval,
                 "r": fit.rvalue, "points": len(rows)}
     figure, axis = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
     errors = np.array([[r["cohesion"] - r["cohesion_interval"][0],
@@ -178,8 +174,9 @@ def main(argv=None):
                                                    "inertial_number": inertial,
                                                    "runs": {"computed": runner.computed,
                                                             "reused": runner.reused}})
-    print(f"tau_c = ({fit.intercept:.0f} +- {t * fit.intercept_stderr:.0f}) Pa + "
-          f"({fit.slope:.3g} +- {t * fit.stderr:.2g}) Pa/N |f_min|, r = {fit.rvalue:.3f}; "
+    print(f"tau_c = ({fit.intercept:.0f} +- {fit.t * fit.intercept_stderr:.0f}) Pa + "
+          f"({fit.slope:.3g} +- {fit.t * fit.slope_stderr:.2g}) Pa/N |f_min|, "
+          f"r = {fit.rvalue:.3f}; "
           f"wall time {elapsed:.0f} s")
     headline(relation)
     return rows, relation

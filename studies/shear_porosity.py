@@ -135,6 +135,7 @@ from micro.dem.engine import Engine
 from micro.dem.vtk import export
 from micro.scenes.jenike import (JenikeCell, JenikeGeometry, jenike_cell, jenike_measurements,
                                  set_drive)
+from micro.scenes.preparation import search_mu_prep
 from micro.validation import ParameterError, in_range, positive
 from studies.runner import headline, output_folder, parser, write_json
 
@@ -241,7 +242,8 @@ class Trial:
 
 def prepare(particles: int, seed: int, inertial: float, targets=TARGETS):
     """Temporary-law consolidations on the mu_prep grid (plus one interpolated trial per target
-    that the grid brackets but misses by more than POROSITY_TOLERANCE). Returns (trials, chosen)
+    that the grid brackets but misses by more than POROSITY_TOLERANCE; the search is
+    :func:`micro.scenes.preparation.search_mu_prep`). Returns (trials, chosen)
     with chosen[target] = (Trial, state arrays) of the closest trial."""
     cell = build_cell("hooke", particles, seed, inertial)
     scene, geometry = cell.scene, cell.geometry
@@ -257,19 +259,8 @@ def prepare(particles: int, seed: int, inertial: float, targets=TARGETS):
         runs[trial.mu_prep] = (trial, s.arrays())
         return trial
 
-    for mu in MU_GRID:
-        trial_at(mu)
-    for target in targets:
-        trials = sorted((t for t, _ in runs.values()), key=lambda t: t.mu_prep)
-        values = np.array([t.interior_porosity for t in trials])
-        best = int(np.argmin(np.abs(values - target)))
-        if abs(values[best] - target) <= POROSITY_TOLERANCE:
-            continue
-        for a, b in ((best - 1, best), (best, best + 1)):
-            if 0 <= a and b < len(trials) and (values[a] - target) * (values[b] - target) < 0:
-                weight = (target - values[a]) / (values[b] - values[a])
-                trial_at(trials[a].mu_prep + weight * (trials[b].mu_prep - trials[a].mu_prep))
-                break
+    search_mu_prep(lambda mu: trial_at(mu).interior_porosity, MU_GRID, targets,
+                   POROSITY_TOLERANCE)
     chosen = {target: min(runs.values(), key=lambda entry: abs(entry[0].interior_porosity
                                                                - target))
               for target in targets}

@@ -59,6 +59,42 @@ def _trial_consolidation(cell: ShearCell, mu: float, contact_times: float) -> En
     return engine
 
 
+def search_mu_prep(reached, grid, targets, tolerance: float) -> list[tuple[float, float]]:
+    """The mu_prep search of the module doc, written once: ``reached(mu) -> porosity`` runs one
+    temporary-law consolidation at the preparation friction mu (any cell and any porosity
+    measure; the caller keeps what else it needs from the trial, e.g. the engine).
+
+    ``reached`` is called at every mu of ``grid`` (in that order), then once per target of
+    ``targets`` (in that order) whose closest trial so far misses it by more than
+    ``tolerance``: at mu_a + w (mu_b - mu_a), w = (target - eps_a) / (eps_b - eps_a), between
+    the neighbours (in mu, over the trials so far: earlier refinements included) of the
+    closest trial that bracket the target; no trial if none bracket it (the target lies
+    outside the reached range, or the closest trial is a local extremum). Returns the trials
+    (mu, porosity) in the order run; the caller picks the closest one per target.
+    """
+    trials = []
+
+    def run(mu):
+        mu = float(mu)
+        trials.append((mu, float(reached(mu))))
+
+    for mu in grid:
+        run(mu)
+    for target in targets:
+        ordered = sorted(trials, key=lambda trial: trial[0])
+        mus = np.array([m for m, _ in ordered])
+        values = np.array([v for _, v in ordered])
+        best = int(np.argmin(np.abs(values - target)))
+        if abs(values[best] - target) <= tolerance:
+            continue
+        for a, b in ((best - 1, best), (best, best + 1)):
+            if 0 <= a and b < len(values) and (values[a] - target) * (values[b] - target) < 0:
+                weight = (target - values[a]) / (values[b] - values[a])
+                run(mus[a] + weight * (mus[b] - mus[a]))
+                break
+    return trials
+
+
 def prepare_packing(model: ContactModel, *, sigma: float, porosity: float,
                     particles: int = 200, seed: int = 0, tolerance: float = 0.005,
                     mu_max: float = 1.0, start_area_fraction: float = 0.7,
@@ -77,33 +113,22 @@ def prepare_packing(model: ContactModel, *, sigma: float, porosity: float,
     in_range("mu_max", mu_max, 0.0, 10.0, low_open=True)
     cell = periodic_shear_cell(model, sigma=sigma, particles=particles, seed=seed,
                                area_fraction=start_area_fraction, **cell_options)
-    trials = []
     engines = {}
 
     def reached(mu):
         engine = _trial_consolidation(cell, mu, consolidation_contacts)
-        trials.append((float(mu), porosity_of(engine)))
-        engines[float(mu)] = engine
-        return trials[-1][1]
+        engines[mu] = engine
+        return porosity_of(engine)
 
-    for mu in np.linspace(0.0, mu_max, int(grid)):
-        reached(mu)
+    trials = search_mu_prep(reached, np.linspace(0.0, mu_max, int(grid)), (porosity,), tolerance)
     values = np.array([v for _, v in trials])
     if not values.min() - tolerance <= porosity <= values.max() + tolerance:
+        # out of range: no grid neighbours bracket the target, so the search ran the grid only
         raise ParameterError(
             "porosity", porosity,
             f"in the reachable range [{values.min():.4f}, {values.max():.4f}] at sigma = "
             f"{sigma:g} Pa (frictionless to mu_prep = {mu_max:g} consolidation of {particles} "
             f"discs); a looser packing needs adhesion or a larger mu_max")
-    mus = np.array([m for m, _ in trials])
-    best = int(np.argmin(np.abs(values - porosity)))
-    if abs(values[best] - porosity) > tolerance:
-        # interpolate between the neighbours of the closest trial that bracket the target
-        for a, b in ((best - 1, best), (best, best + 1)):
-            if 0 <= a and b < len(values) and (values[a] - porosity) * (values[b] - porosity) < 0:
-                weight = (porosity - values[a]) / (values[b] - values[a])
-                reached(mus[a] + weight * (mus[b] - mus[a]))
-                break
     mu, value = min(trials, key=lambda trial: abs(trial[1] - porosity))
     if abs(value - porosity) > tolerance:
         raise ParameterError("porosity", porosity,

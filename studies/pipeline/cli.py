@@ -52,6 +52,7 @@ from scipy import stats
 
 from homogenize.coarse_grain import Gaussian, Grid, coarse_grain
 from homogenize.field_io import write_hdf5, write_vtk
+from homogenize.linear_fit import prediction_half_width
 from homogenize.snapshot import Snapshot
 from homogenize.yield_locus import evaluate
 from macro.consistency import YieldLocusData, check_consistency, write_report
@@ -156,9 +157,7 @@ def _prediction_intervals(points, residual_std):
     if n < 3 or residual_std is None:
         return None
     sigma = points[:, 0]
-    spread = np.sum((sigma - sigma.mean())**2)
-    t = stats.t.ppf(0.975, n - 2)
-    half = t * residual_std * np.sqrt(1 + 1 / n + (sigma - sigma.mean())**2 / spread)
+    half = prediction_half_width(sigma, sigma, residual_std, confidence=0.95)
     return [(float(tau - h), float(tau + h)) for tau, h in zip(points[:, 1], half)]
 
 
