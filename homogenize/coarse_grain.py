@@ -25,9 +25,11 @@ Also (number-weighted, n(r) = sum_p phi(r - x_p)):
 Time averaging over snapshots averages the linear sums (rho, j, sum m v v phi,
 sigma_c, ...) with equal weights; V = <j>/<rho>, and the kinetic stress is the
 fluctuation about that time-averaged V (it includes temporal fluctuations).
-Vorticity uses numpy.gradient on the grid (one-sided at the edges); axes with a
-single node are taken as homogeneous (zero derivative). Fields are NaN where
-the kernel sums that divide them vanish.
+Vorticity uses numpy.gradient on the grid (central differences, error O(h^2) for a smooth
+field; one-sided at the edges); axes with a single node are taken as homogeneous (zero
+derivative). It converges with h only for a kernel without a jump: Lucy, or the Gaussian with
+its default cut = 5 (``Gaussian``; docs/homogenize.md "Gradients of coarse-grained fields").
+Fields are NaN where the kernel sums that divide them vanish.
 """
 from __future__ import annotations
 
@@ -52,10 +54,19 @@ class Gaussian:
     phi(r) = exp(-r^2 / (2 w^2)) / Z_d for r < R = cut * w, normalised on the cut domain:
     Z_2 = 2 pi w^2 (1 - exp(-R^2/(2w^2))),
     Z_3 = (2 pi w^2)^(3/2) [erf(R/(sqrt2 w)) - sqrt(2/pi) (R/w) exp(-R^2/(2w^2))].
+
+    The cut makes phi jump by phi(R) = exp(-cut^2/2) / Z_d at r = R, so every CG field jumps
+    where a particle or branch vector crosses a support sphere, and a finite-difference
+    gradient of a field (vorticity, div sigma) stops converging with the grid spacing h at a
+    floor ~ (cut/3) exp(-(cut^2 - 9)/2) x 1e-3 |sigma| / w (2D, measured; docs/homogenize.md
+    "Gradients of coarse-grained fields"). The default cut = 5 puts that floor at ~5e-7
+    |sigma| / w, below the O(h^2) central-difference error of any grid coarser than w/100,
+    so gradients converge as h^2; cut = 3 (floor ~1e-3 |sigma| / w) is fine for the fields
+    themselves but not for their gradients.
     """
 
     width: float
-    cut: float = 3.0
+    cut: float = 5.0
 
     def __post_init__(self):
         object.__setattr__(self, "width", positive("width", self.width))

@@ -1,36 +1,66 @@
-"""Yield-locus evaluation of a Jenike / ring shear test (docs/physics.md section 9).
+"""Yield-locus evaluation of a Jenike / ring shear test (docs/physics.md section 9,
+docs/homogenize.md "Yield locus").
 
 ``evaluate(preshear, shear_points)`` with preshear = (sigma_pre, tau_pre) and
 shear_points = [(sigma, tau), ...] in Pa (compression positive):
 
 1. Linearised locus through the shear points (least squares; the preshear point
-   is not part of the fit): tau = c + sigma tan(phi_lin).
-2. Tensile strength sigma_t = c / tan(phi_lin), reported as a **positive** number:
-   the locus meets tau = 0 at sigma = -sigma_t.
-3. Unconfined yield strength sigma_c = 2 c cos(phi) / (1 - sin(phi)).
+   is not part of the fit): tau = c + sigma tan(phi_lin). c is reported with its sign.
+2. Tensile strength sigma_t = c / tan(phi_lin) [Pa]: the locus meets tau = 0 at
+   sigma = -sigma_t (positive for c > 0; negative, i.e. no tensile strength, for c < 0).
+3. Unconfined yield strength sigma_c = max(0, 2 c cos(phi) / (1 - sin(phi))) [Pa]: the major
+   principal stress of the circle through the origin tangent to the locus; for c <= 0 no such
+   circle lies in compression and sigma_c = 0 (the powder has no unconfined strength).
 4. Major consolidation stress sigma_1 = s + r (and sigma_2 = s - r) of the
    steady-state Mohr circle through the preshear point tangent to the locus
    (``mohr.steady_state_circle``; the case used is the attribute ``case``).
 5. Effective angle of internal friction sin(phi_e) = r / s of that circle.
-6. ffc = sigma_1 / sigma_c and its Jenike/Schulze class (``flow_function.flowability``).
+6. ffc = sigma_1 / sigma_c [-] (ffc = inf for sigma_c = 0) and its Jenike/Schulze class
+   (``flow_function.flowability``; inf is "free flowing").
+7. ``cohesion_status``: "cohesive" (c > 0 and its interval, if any, above 0), "cohesion not
+   resolved" (c > 0 but its interval reaches 0: sigma_c's interval then starts at 0 and ffc's
+   ends at inf) or "cohesionless" (c <= 0: sigma_c = 0, ffc = inf).
 
-Confidence intervals (``confidence``, default 0.95):
+Confidence intervals (``confidence``, default 0.95). sigma_c and ffc are interval-mapped from
+two smooth quantities, the signed sigma_c* = 2 c cos(phi) / (1 - sin(phi)) and
+g = sigma_c* / sigma_1 = 1 / ffc, which pass through 0 with c: sigma_c in [max(0, lo*),
+max(0, hi*)] and ffc in [1 / hi_g, 1 / lo_g] with 1 / x = inf for x <= 0 (both maps are
+monotone, so the coverage carries over). Whenever c's interval reaches 0, sigma_c's interval
+starts at 0 and ffc's ends at inf.
 
 * without replicates: t-based from the scatter of the shear points about the line.
-  c +- t s_c; phi_lin from tan(phi) +- t s_b (mapped through atan); sigma_c, sigma_1
-  and ffc by the delta method, g +- t sqrt(grad g^T Cov(c, b) grad g), with
+  c +- t s_c; phi_lin from tan(phi) +- t s_b (mapped through atan); sigma_c*, sigma_1 and
+  g by the delta method, q +- t sqrt(grad q^T Cov(c, b) grad q), with
   Cov from ordinary least squares (cov(c, b) = -mean(sigma) s_b^2) and gradients by
   central differences; t from Student's t with n - 2 degrees of freedom. With two
   points there is no scatter: the intervals are None.
 * with ``replicates`` (one array of tau samples per shear point, and optionally
-  ``preshear_replicates`` for tau_pre): percentile bootstrap. A 1-D array holds
-  independent samples (e.g. time windows) and is resampled with replacement; a 2-D
-  array (n_seeds, n_windows) is resampled in two levels, seeds first, then windows
-  within each drawn seed. Each resample's point is the mean of the drawn samples;
-  the whole evaluation is repeated per resample; resamples that give an invalid
-  locus (phi <= 0, c < 0, unreachable preshear point) are dropped and counted in
-  ``interval_method``. The point estimate always uses ``shear_points`` as given
+  ``preshear_replicates`` for tau_pre): studentised bootstrap (bootstrap-t; docs/homogenize.md
+  "Bootstrap intervals"). A 1-D array holds independent samples (e.g. time windows) and is
+  resampled with replacement; a 2-D array (n_seeds, n_windows) is resampled in two levels,
+  seeds first, then windows within each drawn seed (one seed: its windows as a 1-D array).
+  Each resample's point is the mean of the drawn samples, with the squared standard error
+  v = s^2 / m of that mean (s the standard deviation, ddof 1, of the m drawn samples; for a
+  2-D array of the drawn seeds' means, m = n_seeds). Every quantity q (c, tan(phi_lin),
+  sigma_c*, sigma_1, g) is a smooth function of the point means (and tau_pre); its standard
+  error is the delta method se(q) = sqrt(sum_k (dq/dtau_k)^2 v_k) (central differences).
+  With q0, se0 at the replicate means and q*_b, se*_b at resample b, the pivots
+  T*_b = (q*_b - q0) / se*_b give the interval [q0 - T*_(1 - alpha/2) se0,
+  q0 - T*_(alpha/2) se0] (T*_p the p-quantile, alpha = 1 - confidence); phi_lin's ends are
+  atan of tan(phi_lin)'s. Unlike the percentile interval, which is too narrow for few samples
+  per point (its resampled means have (m - 1)/m of the variance and it ignores that s is
+  estimated), the pivot carries the scatter of s; the coverage measured against a known truth
+  (0.95 for c, phi_lin, sigma_c and ffc, about 0.935 for sigma_1 at 5-20 samples per point)
+  is in docs/homogenize.md. Resamples without a steady-state circle (preshear point above the
+  resampled locus beyond ``above_tolerance``, centre in tension) or with phi_lin outside
+  (0, 90) deg are dropped from sigma_c, sigma_1 and ffc and counted in ``interval_method``;
+  c and phi_lin use every resample. The point estimate always uses ``shear_points`` as given
   (pass the replicate means there).
+
+Still invalid (``ValueError``): phi_lin outside (0, 90) deg; a negative c with no interval
+(two shear points without replicates: nothing tells it from 0) or with an interval entirely
+below 0 (the points are not on a linear locus with tau >= 0); a preshear point above the locus
+by more than ``above_tolerance``; a steady-state circle centred in tension; bad input arrays.
 """
 from __future__ import annotations
 
@@ -49,6 +79,11 @@ __all__ = ["YieldLocus", "evaluate", "save_json", "load_json", "flowability", "f
 
 Interval = tuple[float, float] | None
 
+#: values of ``YieldLocus.cohesion_status`` (module docstring, item 7)
+COHESIVE = "cohesive"
+COHESION_NOT_RESOLVED = "cohesion not resolved"
+COHESIONLESS = "cohesionless"
+
 #: |c| below C_ROUNDOFF * max(tau) is round-off of the least-squares fit and is taken as 0, and
 #: so is a slope whose rise over the points' sigma range, |b| (max sigma - min sigma), is below it
 #: (an exactly flat locus fits to b = +-1e-16 depending on the BLAS: the branch must not)
@@ -61,11 +96,14 @@ class YieldLocus:
 
     Attributes
     ----------
-    phi_lin, cohesion : linearised locus tau = cohesion + sigma tan(phi_lin)
+    phi_lin, cohesion : linearised locus tau = cohesion + sigma tan(phi_lin); cohesion signed
     sigma_1, sigma_2 : principal stresses of the steady-state (preshear) circle
-    sigma_c : unconfined yield strength; tensile_strength : c / tan(phi_lin), positive
+    sigma_c : unconfined yield strength, >= 0 (0 for cohesion <= 0)
+    tensile_strength : c / tan(phi_lin), signed (positive for c > 0)
     phi_e : effective angle of internal friction (None when the steady-state circle reaches
-        into tension, sigma_2 <= 0: no effective locus through the origin touches it); ffc : sigma_1 / sigma_c; flowability : its class
+        into tension, sigma_2 <= 0: no effective locus through the origin touches it)
+    ffc : sigma_1 / sigma_c (inf for sigma_c = 0); flowability : its class
+    cohesion_status : COHESIVE, COHESION_NOT_RESOLVED or COHESIONLESS (module docstring)
     case : which root of the tangency condition was used: "below_locus" (preshear point below
         the locus, two tangent circles, the one whose tangency lies left of sigma_pre) or
         "on_locus" (double root, tangency at the preshear point); see ``mohr``
@@ -85,6 +123,7 @@ class YieldLocus:
     phi_e: float | None
     ffc: float
     flowability: str
+    cohesion_status: str
     case: str
     preshear: tuple
     shear_points: tuple
@@ -168,16 +207,28 @@ def _check_points(points, sigma_pre):
     return pts
 
 
-def _check_locus(c, b, where="shear_points"):
+def _check_slope(b, where="shear_points"):
     phi = float(np.degrees(np.arctan(b)))
     if not 0.0 < phi < 90.0:
         fail(where, f"a locus with phi_lin = {phi!r} deg", "0 < phi_lin < 90 deg",
              "tau must grow with sigma along the shear points")
-    if c < 0:
-        fail(where, f"a locus with cohesion c = {c!r} Pa", "c >= 0 Pa",
-             "a negative intercept has no cohesive meaning (the shear points are cohesionless within "
-             "their scatter, or not on a linear locus)")
     return phi
+
+
+def _check_negative_cohesion(c, interval):
+    """A fitted c < 0 stands when its interval reaches 0; else ``ValueError`` (module doc)."""
+    if c >= 0:
+        return
+    if interval is None:
+        fail("shear_points", f"a locus with cohesion c = {c!r} Pa", "c >= 0 Pa, or c < 0 with "
+             "an interval that reaches 0 (>= 3 shear points, or replicates)",
+             "two shear points without replicates leave no scatter to tell a negative "
+             "intercept from 0")
+    if interval[1] < 0:
+        fail("shear_points", f"a locus with cohesion c = {c!r} Pa (interval {interval!r} Pa)",
+             "c >= 0 Pa, or c < 0 with an interval that reaches 0",
+             "the intercept is below 0 beyond its scatter: the shear points are not on a "
+             "linear locus with tau >= 0 (try warren_spring for a curved locus)")
 
 
 # ----------------------------------------------------------------------------- core
@@ -193,18 +244,36 @@ def _prediction_margin(sig, tau, c, b, sigma_pre):
 
 
 def _values(sigma_pre, tau_pre, c, b, above=0.0):
-    """Vectorised derived quantities; NaN where the locus or the circle is invalid."""
+    """Vectorised smooth quantities of the module docstring (NaN where undefined):
+    cohesion c and phi_lin [deg] for any slope; the signed sigma_c* = 2 c cos(phi)/(1 - sin(phi))
+    [Pa] for 0 < phi_lin < 90 deg; sigma_1 [Pa] and g = sigma_c* / sigma_1 = 1/ffc [-] where,
+    in addition, the steady-state circle exists with its centre in compression."""
     c, b = np.asarray(c, dtype=float), np.asarray(b, dtype=float)
     phi = np.degrees(np.arctan(b))
-    ok = (phi > 0) & (phi < 90) & (c >= 0)
-    sc = np.where(ok, unconfined_yield_strength(c, phi), np.nan)
+    slope_ok = (phi > 0) & (phi < 90)
+    sc = np.where(slope_ok, unconfined_yield_strength(c, np.where(slope_ok, phi, 45.0)), np.nan)
     s, r, code = tangent_circle_arrays(sigma_pre, tau_pre, c, b, above_tolerance=above)
-    ok &= (code >= 0) & (s > 0)
+    ok = slope_ok & (code >= 0) & (s > 0)
     s1 = np.where(ok, s + r, np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
-        ffc = np.where(ok, s1 / sc, np.nan)
-    return {"cohesion": np.where(ok, c, np.nan), "phi_lin": np.where(ok, phi, np.nan),
-            "sigma_c": sc, "sigma_1": s1, "ffc": ffc}
+        g = np.where(ok, sc / s1, np.nan)
+    return {"cohesion": np.broadcast_to(c, phi.shape) + 0.0, "phi_lin": phi, "sigma_c": sc,
+            "sigma_1": s1, "ffc": g}
+
+
+def _mapped(raw, cohesion_interval):
+    """Intervals of the reported quantities from those of the smooth ones (module docstring):
+    sigma_c from sigma_c* clipped at 0, ffc = 1/g (1/x = inf for x <= 0); when c's interval
+    reaches 0, sigma_c's starts at 0 and ffc's ends at inf."""
+    out = dict(raw)
+    sc, g = raw["sigma_c"], raw["ffc"]
+    reaches_zero = cohesion_interval is not None and cohesion_interval[0] <= 0
+    if sc is not None:
+        out["sigma_c"] = (0.0 if reaches_zero else max(0.0, sc[0]), max(0.0, sc[1]))
+    if g is not None:
+        inv = lambda x: 1.0 / x if x > 0 else float("inf")  # noqa: E731
+        out["ffc"] = (inv(g[1]), float("inf") if reaches_zero else inv(g[0]))
+    return out
 
 
 def _t_intervals(sig, tau, c, b, sp, tp, confidence, above=0.0):
@@ -222,36 +291,25 @@ def _t_intervals(sig, tau, c, b, sp, tp, confidence, above=0.0):
     t = fit.t
     out = {"cohesion": (c - t * se_c, c + t * se_c),
            "phi_lin": tuple(float(np.degrees(np.arctan(x))) for x in (b - t * se_b, b + t * se_b))}
+    # central differences in c and b (every quantity is smooth through c = 0)
     hc = 1e-6 * max(abs(c), 1e-3 * sp * b)
     hb = 1e-6 * b
-    c_lo = c - hc if c - hc >= 0 else c  # one-sided at c = 0 (c < 0 is not a valid locus)
-    cs = np.array([c + hc, c_lo, c, c])
+    cs = np.array([c + hc, c - hc, c, c])
     bs = np.array([b, b, b + hb, b - hb])
     vals = _values(sp, tp, cs, bs, above)
     base = _values(sp, tp, c, b, above)
     for key in ("sigma_c", "sigma_1", "ffc"):
         v = vals[key]
         with np.errstate(invalid="ignore"):
-            grad = np.array([(v[0] - v[1]) / (c + hc - c_lo), (v[2] - v[3]) / (2 * hb)])
+            grad = np.array([(v[0] - v[1]) / (2 * hc), (v[2] - v[3]) / (2 * hb)])
         if not np.all(np.isfinite(grad)):
             out[key] = None
             continue
         half = t * float(np.sqrt(grad @ cov @ grad))
-        g = float(base[key])
-        out[key] = (g - half, g + half)
+        q = float(base[key])
+        out[key] = (q - half, q + half)
     out = {k: (None if v is None else (float(v[0]), float(v[1]))) for k, v in out.items()}
-    return out, s_res
-
-
-def _resample_means(samples, n_boot, rng):
-    a = np.asarray(samples, dtype=float)
-    if a.ndim == 1:
-        idx = rng.integers(0, a.size, size=(n_boot, a.size))
-        return a[idx].mean(axis=1)
-    ns, nw = a.shape
-    seeds = rng.integers(0, ns, size=(n_boot, ns))
-    windows = rng.integers(0, nw, size=(n_boot, ns, nw))
-    return a[seeds[:, :, None], windows].mean(axis=(1, 2))
+    return _mapped(out, out["cohesion"]), s_res
 
 
 def _check_replicates(name, samples):
@@ -267,33 +325,107 @@ def _check_replicates(name, samples):
     return a
 
 
-def _bootstrap_intervals(sig, replicates, sp, tp, preshear_replicates, confidence, n_boot, seed,
-                         above=0.0):
+def _resample_moments(samples, n_boot, rng):
+    """Resampled means and squared standard errors of the mean [Pa, Pa^2] of one point's
+    samples, each shape (B,): 1-D m samples: mean and s*^2 / m (s* the drawn samples' standard
+    deviation, ddof 1); 2-D (n_seeds >= 2, windows): two-level draw, mean of the drawn seeds'
+    means and their variance (ddof 1) / n_seeds; 2-D with one seed: its windows as 1-D."""
+    a = np.asarray(samples, dtype=float)
+    if a.ndim == 2 and a.shape[0] == 1:
+        a = a[0]
+    if a.ndim == 1:
+        drawn = a[rng.integers(0, a.size, size=(n_boot, a.size))]
+        return drawn.mean(axis=1), drawn.var(axis=1, ddof=1) / a.size
+    ns, nw = a.shape
+    seeds = rng.integers(0, ns, size=(n_boot, ns))
+    windows = rng.integers(0, nw, size=(n_boot, ns, nw))
+    seed_means = a[seeds[:, :, None], windows].mean(axis=2)       # (B, ns)
+    return seed_means.mean(axis=1), seed_means.var(axis=1, ddof=1) / ns
+
+
+def _moments(samples):
+    """(mean, squared standard error of the mean) of one point's samples, as resampled above."""
+    a = np.asarray(samples, dtype=float)
+    if a.ndim == 2:
+        a = a[0] if a.shape[0] == 1 else a.mean(axis=1)
+    return float(a.mean()), float(a.var(ddof=1) / a.size)
+
+
+def _studentized_intervals(sig, replicates, sp, tp, preshear_replicates, confidence, n_boot, seed,
+                           above=0.0):
     n = sig.size
     if not isinstance(replicates, list | tuple) or len(replicates) != n:
         length = len(replicates) if hasattr(replicates, "__len__") else replicates
         fail("replicates", f"{length} entries", f"one array of tau samples per shear point ({n})")
     reps = [_check_replicates(f"replicates[{k}]", r) for k, r in enumerate(replicates)]
+    pre = (None if preshear_replicates is None
+           else _check_replicates("preshear_replicates", preshear_replicates))
     rng = np.random.default_rng(seed)
-    taus = np.stack([_resample_means(r, n_boot, rng) for r in reps])  # (n, B)
-    if preshear_replicates is not None:
-        tps = _resample_means(_check_replicates("preshear_replicates", preshear_replicates), n_boot, rng)
+    drawn = [_resample_moments(r, n_boot, rng) for r in reps]
+    taus = np.stack([d[0] for d in drawn])           # (n, B)
+    var = np.stack([d[1] for d in drawn])            # (n, B)
+    mom = [_moments(r) for r in reps]
+    means, var0 = np.array([m[0] for m in mom]), np.array([m[1] for m in mom])
+    if pre is not None:
+        tps, vpre = _resample_moments(pre, n_boot, rng)
+        tp0, vpre0 = _moments(pre)
     else:
-        tps = np.full(n_boot, tp)
+        tps, vpre, tp0, vpre0 = np.full(n_boot, tp), np.zeros(n_boot), tp, 0.0
     xm = sig - sig.mean()
-    b = xm @ (taus - taus.mean(axis=0)) / (xm @ xm)
-    c = taus.mean(axis=0) - b * sig.mean()
-    vals = _values(sp, tps, c, b, above)
-    valid = np.isfinite(vals["sigma_1"])
-    failed = int(n_boot - valid.sum())
-    alpha = 100 * (1 - confidence) / 2
+
+    def statistic(t, tpre):
+        b = xm @ (t - t.mean(axis=0)) / (xm @ xm)
+        c = t.mean(axis=0) - b * sig.mean()
+        out = _values(sp, tpre, c, b, above)
+        out["phi_lin"] = b                      # studentised on tan(phi), mapped through atan
+        return out
+
+    def with_se(t, tpre, v, vp):
+        """Quantities and their delta-method standard errors, sum_k (dq/dtau_k)^2 v_k."""
+        q = statistic(t, tpre)
+        h = 1e-6 * np.maximum(np.abs(t).max(axis=0), 1e-9 * sp)
+        se2 = {k: np.zeros(t.shape[1]) for k in q}
+        for k in range(n + (pre is not None)):
+            up, dn = t.copy(), t.copy()
+            pu, pd = tpre.copy(), tpre.copy()
+            if k < n:
+                up[k] += h
+                dn[k] -= h
+                w = v[k]
+            else:
+                pu, pd, w = tpre + h, tpre - h, vp
+            qu, qd = statistic(up, pu), statistic(dn, pd)
+            for key in q:
+                se2[key] += ((qu[key] - qd[key]) / (2 * h)) ** 2 * w
+        return q, {k: np.sqrt(x) for k, x in se2.items()}
+
+    q_star, se_star = with_se(taus, tps, var, vpre)
+    q0, se0 = with_se(means[:, None], np.array([tp0]), var0[:, None], np.array([vpre0]))
+    alpha = 0.5 - confidence / 2
     out = {}
-    for key, v in vals.items():
-        out[key] = None if valid.sum() < 2 else tuple(float(x) for x in np.percentile(v[valid], [alpha, 100 - alpha]))
+    for key in q_star:
+        est, s0 = float(q0[key][0]), float(se0[key][0])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_star = (q_star[key] - est) / se_star[key]
+        t_star = t_star[~np.isnan(t_star)]
+        if t_star.size < 2 or not np.isfinite(est):
+            out[key] = None
+            continue
+        if s0 == 0:
+            out[key] = (est, est)
+            continue
+        big = np.finfo(float).max   # a zero se* with q* != q0 (all draws alike): an extreme pivot
+        lo_t, hi_t = np.quantile(np.clip(t_star, -big, big), [alpha, 1 - alpha])
+        with np.errstate(over="ignore"):
+            out[key] = (float(est - hi_t * s0), float(est - lo_t * s0))
+    if out["phi_lin"] is not None:
+        out["phi_lin"] = tuple(float(np.degrees(np.arctan(x))) for x in out["phi_lin"])
+    failed = int(n_boot - np.isfinite(q_star["sigma_1"]).sum())
     shape = "two-level (seeds, windows)" if any(r.ndim == 2 for r in reps) else "one-level"
-    method = (f"percentile bootstrap, {shape}, B = {n_boot}, seed = {seed}, "
-              f"{failed} invalid resamples dropped")
-    return out, method
+    method = (f"studentised bootstrap, {shape}, B = {n_boot}, seed = {seed}, "
+              f"{failed} resamples without a valid steady-state circle dropped from sigma_c, "
+              f"sigma_1, ffc")
+    return _mapped(out, out["cohesion"]), method
 
 
 def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, replicates=None,
@@ -316,14 +448,15 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
 
     Returns
     -------
-    YieldLocus
+    YieldLocus; a fitted c <= 0 whose interval reaches 0 is a result (``cohesion_status``
+    "cohesionless": sigma_c = 0, ffc = inf, flowability "free flowing"), not an error.
 
     Raises
     ------
     ValueError naming the parameter, value and allowed range (fewer than two shear
     points, sigma above sigma_pre, negative or non-finite stresses, phi_lin outside
-    (0, 90) deg, negative cohesion, a preshear point above the locus by more than
-    ``above_tolerance``, a preshear
+    (0, 90) deg, a negative cohesion without an interval or with an interval entirely
+    below 0, a preshear point above the locus by more than ``above_tolerance``, a preshear
     circle centred in tension, bad replicates).
     """
     sp, tp = _check_preshear(preshear)
@@ -337,12 +470,26 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
         c = 0.0
     if abs(b) * np.ptp(sig) <= C_ROUNDOFF * tau.max():  # round-off of an exactly flat locus
         b = 0.0
-    phi = _check_locus(c, b)
+    phi = _check_slope(b)
     if above_tolerance is None:
         above_tolerance = _prediction_margin(sig, tau, c, b, sp)
     elif not above_tolerance >= 0:  # inf allowed: accept any preshear point above the locus
         fail("above_tolerance", above_tolerance, ">= 0 Pa (inf accepts any)")
     above_tolerance = float(above_tolerance)
+    if replicates is not None:
+        if int(n_bootstrap) < 100:
+            fail("n_bootstrap", n_bootstrap, ">= 100")
+    elif preshear_replicates is not None:
+        fail("preshear_replicates", "given without replicates", "pass replicates for the shear points too")
+    intervals, s_res = _t_intervals(sig, tau, c, b, sp, tp, confidence, above_tolerance)
+    method = ("t-based (Student t, n - 2 dof) for c and phi_lin; delta method for sigma_c* "
+              "(hence sigma_c), sigma_1 and 1/ffc (hence ffc)"
+              if pts.shape[0] >= 3 else "none: two shear points leave no scatter to estimate")
+    if replicates is not None:
+        intervals, method = _studentized_intervals(sig, replicates, sp, tp, preshear_replicates,
+                                                   confidence, int(n_bootstrap), seed,
+                                                   above_tolerance)
+    _check_negative_cohesion(c, intervals["cohesion"])  # c < 0 stands if its interval reaches 0
     circle, case = steady_state_circle(sp, tp, c, phi, above_tolerance=above_tolerance)
     if circle.centre <= 0:
         fail("preshear", (sp, tp),
@@ -358,25 +505,18 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
         if not (np.isfinite(psi) and -90 < psi <= phi):
             fail("dilatancy_angle", dilatancy_angle, f"-90 < psi <= phi_lin = {phi!r} deg")
         dilatancy_angle = psi
-    sigma_c = float(unconfined_yield_strength(c, phi))
+    sigma_c = max(0.0, float(unconfined_yield_strength(c, phi)))
     ffc = circle.sigma_1 / sigma_c if sigma_c > 0 else float("inf")
 
-    intervals, s_res = _t_intervals(sig, tau, c, b, sp, tp, confidence, above_tolerance)
-    method = ("t-based (Student t, n - 2 dof) for c and phi_lin; delta method for sigma_c, sigma_1, ffc"
-              if pts.shape[0] >= 3 else "none: two shear points leave no scatter to estimate")
-    if replicates is not None:
-        if int(n_bootstrap) < 100:
-            fail("n_bootstrap", n_bootstrap, ">= 100")
-        intervals, method = _bootstrap_intervals(sig, replicates, sp, tp, preshear_replicates,
-                                                 confidence, int(n_bootstrap), seed, above_tolerance)
-    elif preshear_replicates is not None:
-        fail("preshear_replicates", "given without replicates", "pass replicates for the shear points too")
+    c_int = intervals["cohesion"]
+    status = (COHESIONLESS if c <= 0 else
+              COHESION_NOT_RESOLVED if c_int is not None and c_int[0] <= 0 else COHESIVE)
 
     return YieldLocus(
         phi_lin=phi, cohesion=c, sigma_1=float(circle.sigma_1), sigma_2=float(circle.sigma_2),
         sigma_c=sigma_c, tensile_strength=c / b, phi_e=(float(np.degrees(np.arcsin(circle.radius / circle.centre)))
                if circle.sigma_2 > 0 else None),
-        ffc=float(ffc), flowability=flowability(ffc), case=case,
+        ffc=float(ffc), flowability=flowability(ffc), cohesion_status=status, case=case,
         preshear=(sp, tp), shear_points=tuple((float(s), float(t)) for s, t in pts),
         dilatancy_angle=dilatancy_angle, mohr_centre=float(circle.centre), mohr_radius=float(circle.radius),
         tangency=tuple(float(x) for x in circle.tangency(phi)), residual_std=s_res,

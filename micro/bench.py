@@ -2,6 +2,7 @@
 
     python -m micro.bench --particles 2000 --steps 2000 [--threads T] [--effects full]
                           [--lammps] [--effect-table]
+    python -m micro.bench --workload sheared-cohesive --particles 2000 [--threads T]
 
 Packing: area fraction 0.84 (``--phi``), diameters 3 +- 0.5 um uniform, TiO2 density, L_z = d;
 Table 1 cohesive model (k1 = 1e8, k2 = 2e8, kc = 2e8 N/m, f0 = 5 nN, mu = 0.5, k_t = 2/7 k1,
@@ -173,6 +174,46 @@ def effect_table(particles, box, steps, threads, warmup, repeat) -> str:
     return head + "\n" + "\n".join(rows)
 
 
+WORKLOADS = ("free-shear", "sheared-cohesive")
+
+
+def sheared_cohesive_engine(particles: int, seed: int, threads: int) -> Engine:
+    """The real workload of the shear tests: a stress-controlled periodic cell of the kc = 8e8
+    law at 3 kPa (``micro.scenes.periodic_shear.periodic_shear_cell``: scaled to kappa_s = 1e3,
+    sheared at I = 1e-3, the in-kernel height servo on)."""
+    from micro.scenes.periodic_shear import periodic_shear_cell
+    cell = periodic_shear_cell(table1_preset("cohesive_kc8e8"), sigma=STRESS,
+                               particles=particles, seed=seed)
+    return cell.engine(threads=threads)
+
+
+def measure_workload(engine: Engine, steps: int, warmup: int, repeat: int,
+                     sample_every: int) -> dict:
+    """Time ``engine.run(steps, sample_every=...)`` (servo and sampling on) ``repeat`` times
+    after ``warmup`` untimed steps. ``python_fraction``: the share of the wall time spent
+    outside the compiled kernel (sampling, neighbour rebuilds, Python glue)."""
+    engine.advance(1, observe=False)
+    first = engine.first_call_seconds
+    engine.run(warmup, sample_every=sample_every)
+    times, kernel = [], []
+    for _ in range(max(1, repeat)):
+        k0 = engine.kernel_seconds
+        t0 = time.perf_counter()
+        engine.run(steps, sample_every=sample_every)
+        times.append(time.perf_counter() - t0)
+        kernel.append(engine.kernel_seconds - k0)
+    best = int(np.argmin(times))
+    n = engine.state.count
+    return {"particle_steps_per_s": n * steps / times[best],
+            "median_particle_steps_per_s": n * steps / float(np.median(times)),
+            "python_fraction": 1.0 - kernel[best] / times[best],
+            "contacts_per_particle": engine.coordination(), "particles": n, "replicas": 1,
+            "steps": steps, "sample_every": sample_every, "threads": engine.threads,
+            "seconds": times[best], "repeat": len(times), "first_call_s": first,
+            "effects": engine.scene.effects.key, "slots": engine.scene.slots.key,
+            "dt": engine.scene.dt}
+
+
 def main(argv=None):
     parser = CommandParser("python -m micro.bench", __doc__)
     parser.add_argument("--particles", type=integer(16, 10**6), default=2000,
@@ -194,9 +235,27 @@ def main(argv=None):
     parser.add_argument("--repeat", type=integer(1, 1000), default=3,
                         help="timed repetitions (best reported, median too)")
     parser.add_argument("--lammps", action="store_true", help="also time LAMMPS, same packing")
+    parser.add_argument("--workload", choices=WORKLOADS, default="free-shear",
+                        help="free-shear: the packing below under Lees-Edwards shear at fixed "
+                             "volume; sheared-cohesive: the shear tests' stress-controlled "
+                             "periodic cell of the kc = 8e8 law, servo and sampling on")
+    parser.add_argument("--sample-every", type=integer(1), default=100,
+                        help="sheared-cohesive: steps between samples")
     parser.add_argument("--effect-table", action="store_true",
                         help="also time every effect switched off in turn (a Markdown table)")
     args = parser.parse_args(argv)
+    if args.workload == "sheared-cohesive":
+        if args.lammps or args.effect_table:
+            parser.error("--lammps and --effect-table are for --workload free-shear")
+        engine = sheared_cohesive_engine(args.particles, args.seed, args.threads)
+        r = measure_workload(engine, args.steps, args.warmup, args.repeat, args.sample_every)
+        print(f"sheared-cohesive: {r['particles']} discs, slots {r['slots']}, "
+              f"threads = {r['threads']}, dt = {r['dt']:.3e} s")
+        print(f"{r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s (best of "
+              f"{r['repeat']}: {r['steps']} steps in {r['seconds']:.3f} s), python_fraction "
+              f"{r['python_fraction']:.3f}, {r['contacts_per_particle']:.2f} contacts/particle")
+        print(json.dumps(r))
+        return
     t0 = time.perf_counter()
     particles, box = random_packing(args.particles, args.phi, seed=args.seed)
     print(f"packing: {args.particles} discs, phi = {args.phi}, box {box.length[0]:.3e} x "

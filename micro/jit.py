@@ -11,10 +11,15 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import pkgutil
 from functools import cache
 
-#: modules whose jitted functions are inlined into the DEM and path kernels
-LAW_MODULES = ("micro.contact.luding", "micro.contact.friction")
+#: modules whose jitted functions are inlined into the DEM and path kernels: every module of
+#: :mod:`micro.contact` (found without importing it), so a new contact law is hashed as soon as
+#: its module exists
+LAW_MODULES = tuple(sorted(
+    f"micro.contact.{module.name}" for module in pkgutil.iter_modules(
+        importlib.util.find_spec("micro.contact").submodule_search_locations)))
 
 
 @cache

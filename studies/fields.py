@@ -5,7 +5,7 @@
 A 2D Jenike cell (:mod:`micro.scenes.jenike`; Table 1 law kc = 8e8 N/m with f0 = 5 nN, scaled
 to kappa_s = 1e3, I = 1e-3 over a 10 d shear zone) is consolidated at 3 kPa and sheared; over
 the last part of the shear snapshots of the contacts are taken (``micro.dem.arrays``) and
-coarse-grained (:func:`homogenize.coarse_grain.coarse_grain`, Gaussian kernel cut at 3 w,
+coarse-grained (:func:`homogenize.coarse_grain.coarse_grain`, Gaussian kernel cut at 5 w,
 time-averaged over the snapshots) on a grid of spacing d/4: solid fraction, stress (contact +
 kinetic, compression positive), fabric anisotropy, spin and the excess rotation
 spin - vorticity/2 (rotations are active in the shear band). Written as VTK image data

@@ -63,11 +63,12 @@ from scipy.special import erfinv
 from homogenize.shear_band import excess_rotation_profile, porosity_profile, shear_distortion
 from micro.cli import real, run
 from micro.dem.engine import Engine
+from micro.scenes.jenike_preparation import cell_porosity, consolidation_scene, settle
+from micro.scenes.jenike_shear import escaped, shear_with_window
 from studies.runner import headline, output_folder, parser, write_json
-from studies.shear_porosity import (SIGMA, add_cell_options, build_cell, cell_porosity,
-                                    consolidation_scene, escaped, fit_band, interior_porosity,
-                                    settle, shear_with_window, velocity_bins,
-                                    with_fresh_history)
+from studies.shear_porosity.analysis import fit_band, interior_porosity, velocity_bins
+from studies.shear_porosity.cli import add_cell_options
+from studies.shear_porosity.preparation import SIGMA, study_cell
 
 PRESET = "cohesive_kc8e8"
 FRACTION = 0.9                   # h_sz carries this fraction of the velocity jump
@@ -76,18 +77,19 @@ COARSE_SLAB = 1.0                # slab height of the rotation and porosity prof
 
 
 def prepared(particles: int, seed: int, inertial: float, mu_prep: float):
-    """The consolidated kc = 8e8 N/m packing (module docstring). Returns (engine, geometry,
-    reading)."""
-    cell = build_cell(PRESET, particles, seed, inertial)
+    """The consolidated kc = 8e8 N/m packing (module docstring; the steps of
+    :mod:`micro.scenes.jenike_preparation`): the temporary law settled, then the real law with
+    a fresh contact history settled. Returns (engine, geometry, reading)."""
+    cell = study_cell(PRESET, particles, seed, inertial)
     temporary = Engine(consolidation_scene(cell.scene, mu_prep))
     settle(temporary, cell)
-    engine = with_fresh_history(temporary.state.arrays(), cell.scene)
+    engine = temporary.continue_with(cell.scene, history="reset")
     return engine, cell.geometry, settle(engine, cell)
 
 
 def analyse(geometry, motion, travel: float) -> dict:
     """Band fit, gamma (``travel`` [m]: the shear displacement since the start of shear) and
-    the rotation and porosity profiles of a :class:`studies.shear_porosity.MotionWindow`."""
+    the rotation and porosity profiles of a :class:`micro.scenes.jenike_shear.MotionWindow`."""
     d = geometry.diameter
     centres, velocity, counts, band = fit_band(geometry, motion, SLAB)
     edges = velocity_bins(geometry, motion, COARSE_SLAB)

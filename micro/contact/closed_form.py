@@ -70,7 +70,7 @@ def overlap_at_preload(params: LudingParameters, preload, a12=None):
     return np.where(on_loading < star, on_loading, on_limit)
 
 
-def _non_negative_preload(preload) -> np.ndarray:
+def non_negative_preload(preload) -> np.ndarray:
     """``preload`` as a float array; ParameterError naming the first entry that is not >= 0
     (negative or NaN): a preload is the magnitude of the peak compressive force."""
     preload = np.asarray(preload, dtype=float)
@@ -90,7 +90,7 @@ def pull_off_force(params: LudingParameters, preload, a12=None):
     f0 + kc k2_hat phi_f a12 / (k2_hat + kc) once delta_max >= delta_max_star. A negative
     (or NaN) preload, scalar or in an array, raises ParameterError.
     """
-    return pull_off_force_unchecked(params, _non_negative_preload(preload), a12)
+    return pull_off_force_unchecked(params, non_negative_preload(preload), a12)
 
 
 def pull_off_force_unchecked(params: LudingParameters, preload, a12=None):
@@ -104,7 +104,7 @@ def tomas_pull_off(params: LudingParameters, preload):
     (scalar or array; a negative or NaN one raises ParameterError): the pull-off of the
     constant-k2 law, evaluated on kappa. phi_f is ignored (no plastic flow limit, no a12), so
     with phi_f given it is the small-preload line, not :func:`pull_off_force`."""
-    _non_negative_preload(preload)
+    non_negative_preload(preload)
     if np.ndim(preload):
         preload = np.asarray(preload, dtype=float)
     return (1.0 + params.kappa) * params.f0 + params.kappa * preload

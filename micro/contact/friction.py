@@ -7,7 +7,7 @@ same functions serve 2D discs and 3D spheres); these functions hold the physics:
   trial force f_t* = -k_t xi - gamma_t v_t [N];
 * Coulomb limit on the repulsive part relative to the adhesive limit:
   |f_t| <= mu_s (f_hys + kc delta) (static), sliding at mu_d (f_hys + kc delta); friction
-  survives in tensile contacts;
+  survives in tensile contacts (the normal law supplies the bracket, its ``f_coulomb``);
 * on sliding the spring is reset to match the sliding force: xi = -(f_t + gamma_t v_t) / k_t.
 
 Rolling resistance has the same structure on the objective rolling displacement xi_r [m] with
@@ -23,9 +23,10 @@ jit = numba.njit(cache=True, inline="always")
 
 
 @jit
-def coulomb_limit(mu, f_hys, kc, delta):
-    """Coulomb force limit mu (f_hys + kc delta) [N] (zero if the bracket is negative)."""
-    base = f_hys + kc * delta
+def coulomb_limit(mu, base):
+    """Coulomb force limit mu base [N] (zero if base < 0) on the normal law's Coulomb force
+    ``base`` [N] (``f_coulomb`` of :mod:`micro.contact.normal`: f_hys + kc delta for Luding's law,
+    k delta for the linear law)."""
     if base <= 0.0:
         return 0.0
     return mu * base

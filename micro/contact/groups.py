@@ -36,8 +36,8 @@ from __future__ import annotations
 
 import math
 
-from micro.contact.closed_form import pull_off_force, tomas_pull_off
-from micro.contact.parameters import LudingParameters
+from micro.contact.closed_form import tomas_pull_off
+from micro.contact.parameters import NormalLaw
 from micro.validation import in_range, non_negative, positive
 
 #: nominal area fraction phi and coordination Z of :func:`mean_contact_force` (the pipeline's
@@ -104,12 +104,13 @@ def mean_contact_force(sigma: float, diameter: float, thickness: float,
             * positive("coordination", coordination))
 
 
-def pull_off(params: LudingParameters, preload, a12=None, *, constant_k2: bool = False):
+def pull_off(params: NormalLaw, preload, a12=None, *, constant_k2: bool = False):
     """|f_min| [N] = kc delta_min + f0: the maximal attraction (the pull-off force) of a
     contact loaded to the preload F_N >= 0 [N] and unloaded (scalar or array).
 
-    Default: the law's closed form :func:`micro.contact.closed_form.pull_off_force` (with
-    phi_f it saturates past the plastic flow limit and needs the reduced radius a12 [m]).
+    Default: the law's closed form, its ``pull_off_force`` (Luding:
+    :func:`micro.contact.closed_form.pull_off_force`, with phi_f saturating past the plastic
+    flow limit and needing the reduced radius a12 [m]; Hooke + f0: f0).
     ``constant_k2=True``: Tomas' line (1 + kappa) f0 + kappa F_N
     (:func:`micro.contact.closed_form.tomas_pull_off`), the constant-k2 law's pull-off, which
     ignores phi_f and so needs no a12: the scene audit uses it (each pair has its own a12), and
@@ -120,10 +121,10 @@ def pull_off(params: LudingParameters, preload, a12=None, *, constant_k2: bool =
     """
     if constant_k2:
         return tomas_pull_off(params, preload)
-    return pull_off_force(params, preload, a12)
+    return params.pull_off_force(preload, a12)
 
 
-def bond_number(params: LudingParameters, sigma: float, diameter: float, thickness: float,
+def bond_number(params: NormalLaw, sigma: float, diameter: float, thickness: float,
                 a12=None, *, constant_k2: bool = False) -> float:
     """Granular Bond number Bo = |f_min|(F) / F [-] at the contact-force scale
     F = sigma d L_z (:func:`typical_contact_force`, sigma [Pa] > 0, d and L_z [m]): the pull-off

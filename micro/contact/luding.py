@@ -139,6 +139,27 @@ def normal_force(delta, delta_rate, delta_max, k1, k2_hat, kc, f0, delta_max_sta
     return f_n, f_hys, new_delta_max, branch
 
 
+@jit
+def kernel_normal(delta, delta_max, k1, k2_hat, kc, phi_f, a12, history):
+    """The normal slot's interface (:mod:`micro.contact.normal`) for this law, ``delta`` > 0.
+
+    Parameters are the law vector's normal entries (k1, k2_hat, kc [N/m], phi_f [-], 0 for the
+    constant-k2 model) and ``a12`` [m]; ``history`` (a compile-time constant) is False when no
+    delta_max is stored (plasticity off: k2 = k1 and every contact is on virgin loading).
+    Returns ``(f_hys, new_delta_max, branch, k_branch, f_coulomb)``: the hysteretic force [N],
+    the updated history [m], the branch code, the branch stiffness that sets the dashpot [N/m]
+    and the force the Coulomb limits act on, f_hys + kc delta [N] (docs/physics.md section 5).
+    """
+    if history:
+        star = plastic_flow_limit(k1, k2_hat, phi_f, a12)
+    else:
+        star = np.inf
+        delta_max = 0.0
+    f_hys, new_delta_max, branch = hysteretic_force(delta, delta_max, k1, k2_hat, kc, star)
+    k_branch = branch_stiffness(branch, new_delta_max, k1, k2_hat, star)
+    return f_hys, new_delta_max, branch, k_branch, f_hys + kc * delta
+
+
 def damping_ratio_from_restitution(restitution: float) -> float:
     """zeta = -ln(e) / sqrt(pi^2 + ln(e)^2) for a linear spring-dashpot with restitution e.
 

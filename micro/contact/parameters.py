@@ -1,10 +1,15 @@
 """Validated, frozen parameter objects for the contact sub-models.
 
 The contact model is composed LAMMPS ``pair granular``-style from separate sub-models, each with
-a null variant: the normal law (:class:`LudingParameters`, always present), tangential friction
+a null variant: the normal law (:class:`LudingParameters` or :class:`HookeParameters`, always
+present, each carrying its constant adhesion f0 and its normal restitution), tangential friction
 (:class:`FrictionParameters` or ``None``) and rolling resistance (:class:`RollingParameters` or
 ``None``), put together in :class:`ContactModel`. A combination is composed, never hand-named.
-All values are SI: stiffnesses in N/m, forces in N, lengths in m.
+The kernels see it as five slots (normal, damping, adhesion, tangential, rolling;
+:mod:`micro.contact.slots`). All values are SI: stiffnesses in N/m, forces in N, lengths in m.
+
+Every normal law has the interface of :class:`NormalLaw`; the registry of laws is
+:data:`micro.contact.normal.NORMAL_LAWS`.
 """
 
 from __future__ import annotations
@@ -12,12 +17,46 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import ClassVar, Protocol
+
+import numpy as np
 
 from micro.contact.luding import damping_ratio_from_restitution
 from micro.validation import ParameterError, finite, in_range, non_negative, positive
 
 #: I / (m r^2) for a solid disc (2D) and a solid sphere (3D)
 INERTIA_FACTOR = {2: 0.5, 3: 0.4}
+
+
+class NormalLaw(Protocol):
+    """What every normal law offers (SI). ``model``: its name in the registry; ``has_history``:
+    whether it can store delta_max (then only while plasticity is on)."""
+
+    model: ClassVar[str]
+    has_history: ClassVar[bool]
+    f0: float
+    restitution: float
+    stiffness_scale: float
+
+    @property
+    def k1(self) -> float: ...            # loading stiffness [N/m] (scaling, k_t = 2/7 k1)
+    @property
+    def elastic_stiffness(self) -> float: ...   # un/reloading stiffness [N/m]
+    @property
+    def stiffest(self) -> float: ...      # largest branch stiffness [N/m] (time step)
+    @property
+    def plastic(self) -> bool: ...
+    @property
+    def adhesive(self) -> bool: ...
+    @property
+    def kappa(self) -> float: ...         # slope of pull-off against preload [-]
+    @property
+    def damping_ratio(self) -> float: ...
+
+    def kernel_parameters(self) -> tuple[float, float, float, float]: ...
+    def with_effects(self, *, adhesion: bool, plasticity: bool, damping: bool): ...
+    def pull_off_force(self, preload, a12=None): ...
+    def scaled(self, factor: float): ...
 
 
 @dataclass(frozen=True)
@@ -47,6 +86,9 @@ class LudingParameters:
         (1 for physical parameters). phi_f is then the physical plasticity depth divided by s, so
         the allowed range applies to phi_f * s: 0 < phi_f s <= 1.
     """
+
+    model: ClassVar[str] = "luding"
+    has_history: ClassVar[bool] = True
 
     k1: float
     k2: float
@@ -87,6 +129,11 @@ class LudingParameters:
         return self.k2
 
     @property
+    def elastic_stiffness(self) -> float:
+        """Un/reloading stiffness k2 [N/m] (k2 >= k1 by construction)."""
+        return self.k2
+
+    @property
     def plastic(self) -> bool:
         """True when un/reloading is stiffer than loading (k2 > k1): plastic flattening."""
         return self.k2 > self.k1
@@ -115,6 +162,27 @@ class LudingParameters:
         """phi_f as the kernels take it: 0 for the constant-k2 model."""
         return 0.0 if self.phi_f is None else self.phi_f
 
+    def kernel_parameters(self) -> tuple[float, float, float, float]:
+        """(k1, k2, kc, phi_f) as the normal slot takes them (phi_f = 0: constant k2)."""
+        return self.k1, self.k2, self.kc, self.phi_f_code()
+
+    def with_effects(self, *, adhesion: bool, plasticity: bool,
+                     damping: bool) -> "LudingParameters":
+        """The law as a kernel with these effects sees it: adhesion off sets f0 = kc = 0,
+        plasticity off k2 = k1 (phi_f = None), damping off the restitution to 1; the other
+        fields, ``stiffness_scale`` included, are kept."""
+        return dataclasses.replace(
+            self, k2=self.k2 if plasticity else self.k1,
+            kc=self.kc if adhesion else 0.0, f0=self.f0 if adhesion else 0.0,
+            phi_f=self.phi_f if (plasticity and self.plastic) else None,
+            restitution=self.restitution if damping else 1.0)
+
+    def pull_off_force(self, preload, a12=None):
+        """|f_min| [N] after loading to ``preload`` [N] (:func:`micro.contact.closed_form.
+        pull_off_force`, docs/physics.md section 4)."""
+        from micro.contact.closed_form import pull_off_force
+        return pull_off_force(self, preload, a12)
+
     def plastic_flow_limit(self, a12: float) -> float:
         """delta_max_star = k2/(k2 - k1) phi_f a12 [m]; inf for the constant-k2 model."""
         if self.phi_f is None:
@@ -137,6 +205,90 @@ class LudingParameters:
             self, k1=self.k1 * factor, k2=self.k2 * factor, kc=self.kc * factor,
             phi_f=None if self.phi_f is None else self.phi_f / factor,
             stiffness_scale=self.stiffness_scale * factor)
+
+
+@dataclass(frozen=True)
+class HookeParameters:
+    """The linear normal law f_hys = k delta with constant (DMT-like) adhesion f0 [N]:
+    f_n = k delta - f0 + gamma_n d(delta)/dt, no history (docs/physics.md section 3).
+
+    Parameters
+    ----------
+    k : float [N/m]
+        Spring stiffness, > 0.
+    f0 : float [N]
+        Constant adhesion while in contact, >= 0; the pull-off force at every preload.
+    restitution : float [-]
+        Normal restitution of the dashpot gamma_n = 2 zeta sqrt(m_eff k), 0 < e <= 1.
+    stiffness_scale : float [-]
+        The factor :meth:`scaled` multiplied k by (1 for the physical law).
+    """
+
+    model: ClassVar[str] = "hooke"
+    has_history: ClassVar[bool] = False
+
+    k: float
+    f0: float = 0.0
+    restitution: float = 1.0
+    stiffness_scale: float = 1.0
+
+    def __post_init__(self):
+        positive("k", self.k)
+        non_negative("f0", self.f0)
+        in_range("restitution", self.restitution, 0.0, 1.0, low_open=True)
+        positive("stiffness_scale", self.stiffness_scale)
+        for field in dataclasses.fields(self):
+            object.__setattr__(self, field.name, float(getattr(self, field.name)))
+
+    @property
+    def k1(self) -> float:
+        """The loading stiffness k [N/m] (the interface every normal law has)."""
+        return self.k
+
+    @property
+    def elastic_stiffness(self) -> float:
+        return self.k
+
+    @property
+    def stiffest(self) -> float:
+        return self.k
+
+    plastic: ClassVar[bool] = False
+
+    @property
+    def adhesive(self) -> bool:
+        return self.f0 > 0.0
+
+    kappa: ClassVar[float] = 0.0
+
+    @property
+    def damping_ratio(self) -> float:
+        return damping_ratio_from_restitution(self.restitution)
+
+    def kernel_parameters(self) -> tuple[float, float, float, float]:
+        """(k, 0, 0, 0) as the normal slot takes them."""
+        return self.k, 0.0, 0.0, 0.0
+
+    def with_effects(self, *, adhesion: bool, plasticity: bool,
+                     damping: bool) -> "HookeParameters":
+        """Adhesion off sets f0 = 0, damping off the restitution to 1; plasticity has nothing
+        to switch."""
+        return dataclasses.replace(self, f0=self.f0 if adhesion else 0.0,
+                                   restitution=self.restitution if damping else 1.0)
+
+    def pull_off_force(self, preload, a12=None):
+        """|f_min| = f0 [N] at every preload F_N >= 0 [N] (scalar or array, as ``preload``)."""
+        from micro.contact.closed_form import non_negative_preload
+        load = non_negative_preload(preload)
+        out = np.full(load.shape, self.f0)
+        return float(out) if out.ndim == 0 else out
+
+    def scaled(self, factor: float) -> "HookeParameters":
+        """k times ``factor``; f0 and so the pull-off force unchanged (docs/physics.md
+        section 7)."""
+        factor = positive("factor", factor)
+        return dataclasses.replace(self, k=self.k * factor,
+                                   stiffness_scale=self.stiffness_scale * factor)
 
 
 @dataclass(frozen=True)
@@ -220,13 +372,15 @@ class ContactModel:
     no work in the kernel.
     """
 
-    normal: LudingParameters
+    normal: NormalLaw
     friction: FrictionParameters | None = None
     rolling: RollingParameters | None = None
 
     def __post_init__(self):
-        if not isinstance(self.normal, LudingParameters):
-            raise ParameterError("normal", self.normal, "a LudingParameters instance")
+        from micro.contact.normal import NORMAL_LAWS
+        if not isinstance(self.normal, tuple(NORMAL_LAWS.values())):
+            names = ", ".join(cls.__name__ for cls in NORMAL_LAWS.values())
+            raise ParameterError("normal", self.normal, f"an instance of one of {names}")
         if self.friction is not None and not isinstance(self.friction, FrictionParameters):
             raise ParameterError("friction", self.friction, "a FrictionParameters instance or None")
         if self.rolling is not None and not isinstance(self.rolling, RollingParameters):
@@ -235,7 +389,7 @@ class ContactModel:
     @property
     def key(self) -> str:
         """Derived name of the composition, e.g. ``luding+coulomb+rolling``."""
-        parts = ["luding"]
+        parts = [self.normal.model]
         if self.friction is not None:
             parts.append("coulomb")
         if self.rolling is not None:

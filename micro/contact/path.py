@@ -1,8 +1,9 @@
-"""The public reference of the normal law: force along a prescribed overlap history.
+"""The public reference of the normal laws: force along a prescribed overlap history.
 
-:func:`normal_force_path` runs the same jitted scalar functions the DEM kernels call, over a
-1-D history of one contact, carrying the state (delta_max). A non-positive overlap ends the
-contact and clears its history (delta_max = 0), as the DEM does when a pair separates.
+:func:`normal_force_path` runs the same jitted scalar functions the DEM kernels call (the
+normal slot's dispatch, :func:`micro.contact.normal.normal_elastic`, then the constant adhesion
+f0), over a 1-D history of one contact, carrying the state (delta_max). A non-positive overlap
+ends the contact and clears its history (delta_max = 0), as the DEM does when a pair separates.
 No dashpot acts here (a prescribed path has no well-defined mass).
 """
 
@@ -13,21 +14,21 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from micro.contact.luding import BRANCH_NONE, hysteretic_force, plastic_flow_limit
-from micro.contact.parameters import LudingParameters
+from micro.contact.luding import BRANCH_NONE
+from micro.contact.normal import MODEL_ID, NORMAL_LAWS, normal_elastic
 from micro.jit import law_source_version
 from micro.validation import ParameterError, finite_array, positive
 
 
 def _make_path_kernel(source_version):
     @numba.njit(cache=True)
-    def path_kernel(overlaps, k1, k2_hat, kc, f0, delta_max_star):
-        return _walk(overlaps, k1, k2_hat, kc, f0, delta_max_star, source_version)
+    def path_kernel(overlaps, model, p0, p1, p2, p3, f0, a12):
+        return _walk(overlaps, model, p0, p1, p2, p3, f0, a12, source_version)
     return path_kernel
 
 
 @numba.njit(inline="always")
-def _walk(overlaps, k1, k2_hat, kc, f0, delta_max_star, source_version):
+def _walk(overlaps, model, p0, p1, p2, p3, f0, a12, source_version):
     n = overlaps.shape[0]
     force = np.zeros(n)
     hysteretic = np.zeros(n)
@@ -39,8 +40,8 @@ def _walk(overlaps, k1, k2_hat, kc, f0, delta_max_star, source_version):
         if delta <= 0.0:
             delta_max = 0.0
             continue
-        f_hys, delta_max, code = hysteretic_force(delta, delta_max, k1, k2_hat, kc,
-                                                  delta_max_star)
+        f_hys, delta_max, code, _, _ = normal_elastic(model, delta, delta_max, p0, p1, p2, p3,
+                                                      a12, True)
         hysteretic[step] = f_hys
         force[step] = f_hys - f0
         branch[step] = code
@@ -61,13 +62,14 @@ class NormalForcePath:
     branch: np.ndarray
 
 
-def normal_force_path(params: LudingParameters, overlaps, a12: float | None = None, *,
+def normal_force_path(params, overlaps, a12: float | None = None, *,
                       full_state: bool = False):
     """Normal force [N] of one contact along the overlap history ``overlaps`` [m].
 
     Parameters
     ----------
-    params : LudingParameters
+    params : a normal law (:data:`micro.contact.normal.NORMAL_LAWS`: LudingParameters,
+        HookeParameters)
     overlaps : array_like, shape (n,)
         Prescribed overlaps delta [m]; delta <= 0 means no contact (force 0, history cleared).
     a12 : float [m], optional
@@ -75,17 +77,17 @@ def normal_force_path(params: LudingParameters, overlaps, a12: float | None = No
     full_state : bool
         Return a :class:`NormalForcePath` (force, f_hys, delta_max, branch) instead of the force.
     """
-    if not isinstance(params, LudingParameters):
-        raise ParameterError("params", params, "a LudingParameters instance")
+    if not isinstance(params, tuple(NORMAL_LAWS.values())):
+        names = ", ".join(cls.__name__ for cls in NORMAL_LAWS.values())
+        raise ParameterError("params", params, f"an instance of one of {names}")
     overlaps = finite_array("overlaps", overlaps, ndim=1)
-    if params.phi_f is not None:
+    if getattr(params, "phi_f", None) is not None:
         if a12 is None:
             raise ParameterError("a12", a12, "given (a positive length in m) when phi_f is given")
-        star = plastic_flow_limit(params.k1, params.k2, params.phi_f, positive("a12", a12))
-    else:
-        star = np.inf
-    force, f_hys, history, branch = _path_kernel(overlaps, params.k1, params.k2, params.kc,
-                                                 params.f0, star)
+        a12 = positive("a12", a12)
+    force, f_hys, history, branch = _path_kernel(
+        overlaps, MODEL_ID[params.model], *params.kernel_parameters(), params.f0,
+        1.0 if a12 is None else float(a12))
     if full_state:
         return NormalForcePath(force, f_hys, history, branch)
     return force

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from micro.dem.neighbours import minimum_image
+from micro.dem.d2.neighbours import minimum_image
 
 
 def contact_arrays(engine) -> dict:

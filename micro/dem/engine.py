@@ -20,10 +20,11 @@ import time as _time
 import numba
 import numpy as np
 
-from micro.contact.luding import BRANCH_NAMES, hysteretic_force, plastic_flow_limit
+from micro.contact.luding import BRANCH_NAMES
+from micro.contact.normal import normal_elastic
 from micro.dem.kernels import CODE_DONE, CODE_EXPLODED, CODE_REBUILD, step_kernel
 from micro.dem.layout import BoxEntry, Law, Scalar
-from micro.dem.neighbours import minimum_image
+from micro.dem.d2.neighbours import minimum_image
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.validation import ParameterError
@@ -65,7 +66,7 @@ class Engine:
         self.scene = scene
         self.threads = int(threads)
         self.state = State(scene) if state is None else state
-        self._kernel = step_kernel(self.threads > 1)
+        self._kernel = step_kernel(scene.slots, self.threads > 1, scene.particles.dimension)
         n = self.state.count
         nt = self.threads
         self._fbuf = np.zeros((nt, n, 2))
@@ -82,45 +83,9 @@ class Engine:
         """Advance ``steps`` time steps. With ``observe`` the last step fills
         :attr:`observables`, :attr:`record` (per pair) and :attr:`wall_record`.
 
-        A stress-controlled Lees-Edwards cell is advanced in chunks that end on multiples of
-        its control interval (counted from step 0, so a resumed run chunks identically), each
-        followed by the height control of :class:`~micro.dem.scene.LeesEdwards`."""
-        le = self.scene.lees_edwards
-        if le is None or le.normal_stress is None:
-            self._advance(steps, observe)
-            return
-        end = self.state.step + int(steps)
-        while self.state.step < end:
-            step = self.state.step
-            boundary = step + le.control_interval - step % le.control_interval
-            chunk = min(boundary, end) - step
-            self._advance(chunk, observe=True)
-            if self.state.step == boundary:
-                self._control_height(le)
-
-    def _control_height(self, le) -> None:
-        """One affine height correction of the stress-controlled Lees-Edwards cell."""
-        s = self.state
-        sigma_yy = float(self.stress()[1, 1])
-        area = s.box[2] * s.box[3]
-        phi = float(np.pi * np.sum(s.radius**2)) / area
-        contact = self.scene.kernel_contact
-        stiffness = max(contact.normal.k2, contact.normal.k1)
-        thickness = self.scene.particles.thickness
-        modulus = max(self.coordination(), 1.0) * phi * stiffness / (np.pi * thickness)
-        gain = le.control_interval * self.scene.dt / (le.relaxation_contacts
-                                                      * self.scene.collision_time)
-        strain = (sigma_yy - le.normal_stress) / modulus * gain
-        cap = 0.01 * self.scene.particles.mean_diameter / s.box[3]
-        strain = float(np.clip(strain, -cap, cap))
-        lower = s.box[1]
-        moved = lower + (s.position[:, 1] - lower) * (1.0 + strain)
-        s.displacement[:, 1] += moved - s.position[:, 1]
-        s.position[:, 1] = moved
-        s.box[3] *= 1.0 + strain
-        s.box[7] = le.shear_rate * s.box[3]
-
-    def _advance(self, steps: int, observe: bool) -> None:
+        A stress-controlled Lees-Edwards cell controls its height inside the kernel, every
+        ``control_interval`` steps counted from step 0 (so a resumed run controls at the same
+        steps; :func:`micro.dem.d2.kernels.height_control`)."""
         s = self.state
         remaining = int(steps)
         phase = 0
@@ -138,7 +103,8 @@ class Engine:
                 s.displacement, s.pair_i, s.pair_j, s.delta_max, s.spring, s.rolling_spring,
                 s.wall_w, s.wall_i, s.wall_delta_max, s.wall_spring, s.wall_rolling_spring,
                 s.wall_normal, s.wall_offset, s.wall_velocity, s.wall_servo, s.wall_force,
-                s.wall_obs, s.wall_disp, s.law, s.box, s.scalars, s.counters, s.gravity,
+                s.wall_obs, s.wall_disp, s.law, s.wall_law, s.box, s.height_servo, s.scalars,
+                s.counters, s.gravity,
                 self._fbuf, self._tbuf, self._obuf, self.observables, self.record,
                 self.wall_record)
             elapsed = _time.perf_counter() - t0
@@ -165,9 +131,11 @@ class Engine:
     # ---- diagnostics ----------------------------------------------------------------------
     def contacts_of(self, particle: int) -> list[dict]:
         """The current contacts of ``particle``: partner, overlap [m], branch (from the stored
-        history), hysteretic force [N]."""
+        history), hysteretic force [N] (the scene's normal law, :mod:`micro.contact.normal`)."""
         s = self.state
         law = s.law
+        slots = self.scene.slots
+        normal = law[[Law.NORMAL_0, Law.NORMAL_1, Law.NORMAL_2, Law.NORMAL_3]]
         out = []
         for p in np.flatnonzero((s.pair_i == particle) | (s.pair_j == particle)):
             i, j = int(s.pair_i[p]), int(s.pair_j[p])
@@ -180,10 +148,9 @@ class Engine:
                                 "force": math.nan})
                 continue
             a12 = 2 * s.radius[i] * s.radius[j] / (s.radius[i] + s.radius[j])
-            star = plastic_flow_limit(law[Law.K1], law[Law.K2], law[Law.PHI_F], a12)
             dmax = float(s.delta_max[p]) if s.delta_max is not None else 0.0
-            f, _, branch = hysteretic_force(delta, dmax, law[Law.K1], law[Law.K2], law[Law.KC],
-                                            star)
+            f, _, branch, _, _ = normal_elastic(slots.normal, delta, dmax, *normal, a12,
+                                                slots.history)
             out.append({"pair": (i, j), "overlap": float(delta),
                         "overlap_over_radius": float(delta / min(s.radius[i], s.radius[j])),
                         "branch": BRANCH_NAMES[int(branch)], "force": float(f)})
@@ -230,14 +197,16 @@ class Engine:
         return float(np.prod(length))
 
     def wall_stress(self) -> np.ndarray:
-        """Normal and tangential stress on each wall [Pa] (normal: compression positive)."""
+        """Normal and tangential stress on each wall [Pa] (normal: compression positive), over
+        the wall's current length (:meth:`State.wall_length`: a spanning wall's follows the
+        walls it spans)."""
         s = self.state
         out = np.zeros((s.wall_normal.shape[0], 2))
         lz = self.scene.particles.thickness
         for k in range(out.shape[0]):
             n = s.wall_normal[k]
             t = np.array([-n[1], n[0]])
-            length = self.scene.wall_length(k)
+            length = s.wall_length(k)
             out[k, 0] = -(s.wall_force[k] @ n) / (length * lz)
             out[k, 1] = (s.wall_force[k] @ t) / (length * lz)
         return out
@@ -341,9 +310,19 @@ class Engine:
     def continue_with(self, scene: Scene, history: str = "keep") -> "Engine":
         """A new engine on ``scene`` (same particles and walls, e.g. another servo target,
         shear rate or contact law) that carries this engine's current state; same thread
-        count; this engine is left as it is. Rules in :meth:`from_arrays`."""
-        return Engine.from_arrays(scene, self.state.arrays(), history=history,
-                                  threads=self.threads)
+        count; this engine is left as it is. Rules in :meth:`from_arrays`; the integral term
+        of the Lees-Edwards height control (of a wall servo) starts afresh when its target
+        changes."""
+        if not isinstance(scene, Scene):
+            raise ParameterError("scene", scene, "a Scene instance")
+        arrays = self.state.arrays()
+        old, new = self.scene.lees_edwards, scene.lees_edwards
+        if (old and old.normal_stress) != (new and new.normal_stress):
+            arrays["scalars"][Scalar.HEIGHT_INTEGRAL] = 0.0
+        for k, (before, after) in enumerate(zip(self.scene.walls, scene.walls)):
+            if (before.servo and before.servo.stress) != (after.servo and after.servo.stress):
+                arrays["wall_servo_integral"][k] = 0.0     # a wall servo's new target
+        return Engine.from_arrays(scene, arrays, history=history, threads=self.threads)
 
     @classmethod
     def from_arrays(cls, scene: Scene, arrays: dict, *, history: str = "keep",

@@ -3,7 +3,7 @@
 The step kernel (:mod:`micro.dem.kernels`) takes flat float arrays (numba-friendly); these
 IntEnums name their entries. numba freezes a member as an integer constant, so a kernel that
 indexes ``law[Law.K1]`` compiles to the same code as ``law[0]``. The module is hashed into the
-kernel cache key (:data:`micro.dem.kernels.KERNEL_MODULES`): renumbering gives a new kernel.
+kernel cache key (:data:`micro.dem.d2.kernels.KERNEL_MODULES`): renumbering gives a new kernel.
 
 Outside :mod:`micro.dem` read the named views of :class:`micro.dem.state.State`
 (``lees_edwards_offset``, ``box_length``, ``servo_target``, ...) instead of indexing.
@@ -16,14 +16,15 @@ from enum import IntEnum
 
 class Law(IntEnum):
     """``State.law`` (:meth:`micro.dem.scene.Scene.law_vector`), SI; a switched-off sub-model
-    has zeros."""
+    has zeros. The first four entries are the normal law's own parameters, in the order of its
+    ``kernel_parameters()`` (:mod:`micro.contact.normal`; Luding: k1, k2, kc, phi_f; Hooke: k)."""
 
-    K1 = 0        #: loading stiffness [N/m]
-    K2 = 1        #: un/reloading stiffness (k2_hat with phi_f) [N/m]
-    KC = 2        #: cohesive stiffness of the adhesive branch [N/m]
-    F0 = 3        #: constant adhesion force [N]
-    PHI_F = 4     #: plasticity depth phi_f [-] (0: the constant-k2 model)
-    ZETA_N = 5    #: normal damping ratio [-]
+    NORMAL_0 = 0  #: first parameter of the normal law (Luding: k1 [N/m]; Hooke: k [N/m])
+    NORMAL_1 = 1  #: second (Luding: k2, k2_hat with phi_f [N/m])
+    NORMAL_2 = 2  #: third (Luding: kc [N/m])
+    NORMAL_3 = 3  #: fourth (Luding: phi_f [-], 0 for the constant-k2 model)
+    F0 = 4        #: constant adhesion force of the adhesion slot [N]
+    ZETA_N = 5    #: normal damping ratio of the damping slot [-]
     K_T = 6       #: tangential spring stiffness [N/m]
     MU_S = 7      #: static friction coefficient [-]
     MU_D = 8      #: dynamic friction coefficient [-]
@@ -58,6 +59,28 @@ class Scalar(IntEnum):
     LE_SHIFT = 2           #: Lees-Edwards image travel since the last rebuild [m]
     SKIN = 3               #: Verlet skin [m]
     EXPLODE_FRACTION = 4   #: divergence threshold: largest step displacement over radius [-]
+    HEIGHT_INTEGRAL = 5    #: integral term I of the Lees-Edwards height control [Pa]
+
+
+class HeightServo(IntEnum):
+    """``State.height_servo``: the stress-controlled Lees-Edwards height, run in the kernel
+    (:func:`micro.dem.d2.kernels.height_control`); rebuilt from the scene, so a scene with a new
+    target continues a state. ACTIVE = 0: no height control."""
+
+    ACTIVE = 0          #: 1.0 when the cell height is stress controlled
+    TARGET = 1          #: target sigma_yy [Pa]
+    INTERVAL = 2        #: control every k steps, counted from step 0
+    GAIN = 3            #: g = k dt / tau [-]
+    STIFFNESS = 4       #: elastic (un/reloading) stiffness of the normal law [N/m]
+    THICKNESS = 5       #: disc thickness L_z [m]
+    DISC_AREA = 6       #: pi sum r^2 [m^2]
+    CAP = 7             #: largest affine move per control, 0.01 mean diameters [m]
+    SHEAR_RATE = 8      #: Lees-Edwards shear rate [1/s]
+    INTEGRAL_GAIN = 9   #: g_i, integral action per control step [-] (0: proportional only)
+
+
+#: length of the height-servo array
+HEIGHT_SERVO_SIZE = len(HeightServo)
 
 
 class ServoColumn(IntEnum):
@@ -70,3 +93,12 @@ class ServoColumn(IntEnum):
     FINITE = 4      #: 1.0 for a finite wall, else 0.0
     S_LO = 5        #: lower end of a finite wall's current extent along t = (-n_y, n_x) [m]
     S_HI = 6        #: upper end of that extent [m]
+    SPAN_A = 7      #: first wall of the span whose distance is this wall's length (-1: none)
+    SPAN_B = 8      #: second wall of the span (-1: none)
+    STRESS = 9      #: servo target stress times L_z for a spanning wall [N/m]: F* = it * L
+    INTEGRAL_GAIN = 10  #: g_i of the servo's integral term [-] (0: proportional only)
+    INTEGRAL = 11   #: the servo's integral term I [N] (state, checkpointed)
+
+
+#: columns of ``State.wall_servo``
+SERVO_SIZE = len(ServoColumn)

@@ -18,7 +18,7 @@ import math
 import numba
 import numpy as np
 
-from micro.dem.neighbours import build_pairs, minimum_image
+from micro.dem.d2.neighbours import build_pairs, minimum_image
 from micro.dem.scene import Box, Particles, SizeDistribution, TIO2_DENSITY
 from micro.validation import in_range, positive
 
@@ -28,7 +28,7 @@ def push_apart(position, radius, pair_i, pair_j, box, fraction):
     """One Jacobi sweep of geometric overlap removal, in place.
 
     Every overlapping pair (i, j) of the candidate list ``pair_i``, ``pair_j`` (e.g. from
-    :func:`micro.dem.neighbours.build_pairs`) is pushed apart along its normal by ``fraction``
+    :func:`micro.dem.d2.neighbours.build_pairs`) is pushed apart along its normal by ``fraction``
     of its overlap delta = r_i + r_j - |x_i - x_j| [m], half to each disc; the shifts of all pairs
     are summed first and applied together. Distances use the minimum image of ``box`` (the
     packed box vector of :mod:`micro.dem.layout`), and positions are wrapped back into the box

@@ -23,8 +23,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from micro.contact import groups
-from micro.contact.parameters import (ContactModel, FrictionParameters, LudingParameters,
-                                      RollingParameters)
+from micro.contact.normal import normal_law
+from micro.contact.parameters import ContactModel, FrictionParameters, RollingParameters
+from micro.contact.slots import Slots
 from micro.contact.timestep import DEFAULT_STEPS_PER_CONTACT, check_time_step, critical_time_step
 from micro.dem.layout import LAW_SIZE, Law
 from micro.validation import (ParameterError, finite, finite_array, in_range, non_negative,
@@ -284,17 +285,27 @@ class Servo:
     the wall against the inertia of the touching particles. The wall is kinematic: its mass
     plays no role (the rule is the overdamped limit of a massive wall).
     ``max_speed`` [m/s] (default 1e-3 d / t_c) bounds the approach speed.
+
+    ``integral_gain`` g_i adds an integral term against a steady disturbance (a dilating
+    packing the proportional servo lags behind by k_wall tau v_dil): per step
+    I <- I + g_i (F* - F) (not while the speed limit caps v_n) and v_n = (F* - F + I) /
+    (k_wall tau). With the per-step gain alpha = dt / tau the loop's poles solve
+    lambda^2 - (2 - alpha) lambda + 1 - alpha + alpha g_i = 0: critically damped at
+    g_i = alpha / 4, which ``integral_gain=None`` chooses; 0 (default) is proportional only.
     """
 
     stress: float
     relaxation_contacts: float = 10.0
     max_speed: float | None = None
+    integral_gain: float | None = 0.0
 
     def __post_init__(self):
         non_negative("stress", self.stress)
         in_range("relaxation_contacts", self.relaxation_contacts, 1.0, 1e9)
         if self.max_speed is not None:
             positive("max_speed", self.max_speed)
+        if self.integral_gain is not None:
+            in_range("integral_gain", self.integral_gain, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -315,6 +326,19 @@ class Wall:
     s_lo <= t . x_i <= s_hi; there are no end caps (a particle beyond an end does not touch the
     wall, even if its rim overlaps the end point). ``None`` (default) is the infinite line and
     costs nothing in the kernel.
+
+    ``contact`` is the wall's own contact model (the wall law; default ``None``: the particles'
+    law). It composes the particles' slots (the same normal law, its own parameters): it may
+    switch friction, rolling, adhesion or damping off at the wall - a missing friction or rolling
+    sub-model is a frictionless (mu = 0) one, so ``ContactModel(normal)`` with f0 = kc = 0 is a
+    smooth, non-adhesive wall - but not on where the particles' law has them off, and its stiffest
+    branch may be at most twice the particles' (a wall contact's mass m_i is twice the lightest
+    pair's m_eff, so the time step holds).
+
+    ``span`` = (a, b): the wall's length is the current distance between the two parallel,
+    opposing walls a and b (indices into the scene's walls), -(offset_a + offset_b); the servo
+    target F* = stress * length * L_z and :meth:`micro.dem.engine.Engine.wall_stress` follow it
+    as the box deforms (e.g. a biaxial box's side walls span the bottom and the top).
     """
 
     normal: tuple[float, float]
@@ -323,6 +347,8 @@ class Wall:
     servo: Servo | None = None
     length: float | None = None
     extent: tuple[float, float] | None = None
+    contact: ContactModel | None = None
+    span: tuple[int, int] | None = None
 
     def __post_init__(self):
         n = finite_array("normal", self.normal, ndim=1)
@@ -339,6 +365,13 @@ class Wall:
             raise ParameterError("servo", self.servo, "a Servo instance or None")
         if self.length is not None:
             positive("length", self.length)
+        if self.contact is not None and not isinstance(self.contact, ContactModel):
+            raise ParameterError("contact", self.contact, "a ContactModel or None")
+        if self.span is not None:
+            if (len(self.span) != 2 or not all(isinstance(k, (int, np.integer))
+                                                for k in self.span) or min(self.span) < 0):
+                raise ParameterError("span", self.span, "a pair of wall indices or None")
+            object.__setattr__(self, "span", (int(self.span[0]), int(self.span[1])))
         if self.extent is not None:
             extent = finite_array("extent", self.extent, ndim=1)
             if extent.shape != (2,):
@@ -362,34 +395,47 @@ class LeesEdwards:
     in x [1/s]; needs both axes periodic.
 
     With ``normal_stress`` [Pa] the cell height is stress controlled (the wall-free simple-shear
-    test at constant sigma_yy): every ``control_interval`` steps the cell is strained affinely in
-    y by::
+    test at constant sigma_yy), inside the step kernel (:func:`micro.dem.d2.kernels.
+    height_control`; no return to Python): every ``control_interval`` steps the cell is strained
+    affinely in y by::
 
-        d(eps_yy) = (sigma_yy - sigma*) / M * (control_interval dt / tau),
+        d(eps_yy) = (e + I) / M * (control_interval dt / tau),   e = sigma_yy - sigma*,
+        I <- I + g_i e,
         M = Z phi k2 / (pi L_z),     tau = relaxation_contacts * t_c,
 
     (compression positive: too high a stress expands the cell), where M estimates the
     packing's affine modulus from the coordination number Z, the area fraction phi and the
-    stiffest normal branch k2 [N/m], and t_c is the contact time. Tuning rule: an affine strain
+    un/reloading stiffness k2 [N/m], and t_c is the contact time. Tuning rule: an affine strain
     acts on every contact at once (no wave has to cross the packing, unlike a wall servo), so
     the loop is a discrete first-order filter with gain g = control_interval dt / tau per
     control step, stable for g < 2; the non-affine relaxation after each affine step only
     lowers the effective gain, so the default g = 0.5 (tau = 0.2 t_c, a control every 5 steps
-    at t_c / 50) stays stable unless M is underestimated fourfold. The lag behind shear
-    dilatancy is about (M / sigma) tan(psi) gamma_dot tau relative to sigma: a short tau and a
-    quasi-static rate keep it small (measured: sigma held to 3 % at I = 1e-3 on 100 discs,
-    and a tenth of the preshear stress held to 25 % at I = 1e-2 with strong cohesion). The
-    affine move per control step is capped at 0.01 mean diameters. Positions move affinely
-    (velocities keep their fluctuations); the Lees-Edwards velocity follows the new height.
+    at t_c / 50) stays stable unless M is underestimated fourfold. Proportional control alone
+    (``integral_gain`` g_i = 0) lags behind shear dilatancy by about (M / sigma) tan(psi)
+    gamma_dot tau relative to sigma. The integral term I [Pa] removes that steady lag: with
+    e_{k+1} = e_k - g (e_k + I_k) + d and I_{k+1} = I_k + g_i e_k the poles solve
+    lambda^2 - (2 - g) lambda + 1 - g + g g_i = 0, stable for 0 < g_i < 1 at g = 0.5 and
+    critically damped (a double pole 1 - g/2) at g_i = g / 4, which ``integral_gain=None``
+    chooses (0.125 at the default g); it is not integrated while the move is capped
+    (anti-windup). The default ``integral_gain=0`` keeps proportional control, the controller
+    the shear-test preparation and protocol were tuned and measured with (docs/dem.md).
+    Measured (200 discs, kc = 8e8 law, strain 0.1-0.3 after a 3 kPa preshear, 300 Pa target):
+    mean sigma_yy / sigma* = 1.000 +- 0.001 at I = 1e-2 and 0.997 +- 0.001 at I = 1e-3 with
+    g_i = g/4, against 1.07 +- 0.04 and 1.023 +- 0.006 proportional only. The affine move per
+    control step is capped at 0.01 mean diameters. Positions move affinely (velocities keep their
+    fluctuations); the Lees-Edwards velocity follows the new height.
     """
 
     shear_rate: float
     normal_stress: float | None = None
     relaxation_contacts: float = 0.2
     control_interval: int = 5
+    integral_gain: float | None = 0.0
 
     def __post_init__(self):
         finite("shear_rate", self.shear_rate)
+        if self.integral_gain is not None:
+            in_range("integral_gain", self.integral_gain, 0.0, 1.0)
         if self.normal_stress is not None:
             non_negative("normal_stress", self.normal_stress)
         in_range("relaxation_contacts", self.relaxation_contacts, 0.01, 1e9)
@@ -399,16 +445,14 @@ class LeesEdwards:
 
 # ---------------------------------------------------------------------------------------------
 def kernel_contact_model(contact: ContactModel, effects: Effects) -> ContactModel:
-    """``contact`` as the kernels see it after applying ``effects``: adhesion off sets
-    f0 = kc = 0, plasticity off sets k2 = k1 (and phi_f = None), damping off sets every
-    restitution to 1, friction / rolling off drop that sub-model (as does a missing one). The
-    other fields, ``stiffness_scale`` included, are kept (``dataclasses.replace``)."""
-    n = contact.normal
-    normal = dataclasses.replace(
-        n, k2=n.k2 if effects.plasticity else n.k1,
-        kc=n.kc if effects.adhesion else 0.0, f0=n.f0 if effects.adhesion else 0.0,
-        phi_f=n.phi_f if (effects.plasticity and n.plastic) else None,
-        restitution=n.restitution if effects.damping else 1.0)
+    """``contact`` as the kernels see it after applying ``effects``: the normal law's
+    ``with_effects`` (adhesion off: f0 = 0 and Luding's kc = 0; plasticity off: k2 = k1;
+    damping off: restitution 1), every restitution 1 when damping is off, friction / rolling off
+    drop that sub-model (as does a missing one). The other fields, ``stiffness_scale`` included,
+    are kept (``dataclasses.replace``). Its slots (:class:`micro.contact.slots.Slots`) are what
+    the kernel is compiled for."""
+    normal = contact.normal.with_effects(adhesion=effects.adhesion,
+                                         plasticity=effects.plasticity, damping=effects.damping)
     friction = rolling = None
     if effects.friction and contact.friction is not None:
         friction = dataclasses.replace(
@@ -418,6 +462,35 @@ def kernel_contact_model(contact: ContactModel, effects: Effects) -> ContactMode
         rolling = dataclasses.replace(
             contact.rolling, restitution=contact.rolling.restitution if effects.damping else 1.0)
     return ContactModel(normal, friction, rolling)
+
+
+def contact_from_dict(data: dict) -> ContactModel:
+    """A :class:`ContactModel` from its :meth:`Scene.to_dict` form (the normal law named by
+    ``model``; Luding when a file predates the key)."""
+    normal = dict(data["normal"])
+    return ContactModel(
+        normal_law(normal.pop("model", "luding"))(**normal),
+        None if data["friction"] is None else FrictionParameters(**data["friction"]),
+        None if data["rolling"] is None else RollingParameters(**data["rolling"]))
+
+
+def law_vector(kernel_contact: ContactModel) -> np.ndarray:
+    """Kernel parameters of a contact model as the kernel sees it: the normal law's four
+    (Luding: k1, k2, kc, phi_f, phi_f = 0 for constant k2), f0, zeta_n, k_t, mu_s, mu_d, zeta_t,
+    k_r, mu_r, zeta_r (SI; zeros for absent sub-models), indexed by
+    :class:`micro.dem.layout.Law`."""
+    c = kernel_contact
+    n = c.normal
+    out = np.zeros(LAW_SIZE)
+    out[[Law.NORMAL_0, Law.NORMAL_1, Law.NORMAL_2, Law.NORMAL_3]] = n.kernel_parameters()
+    out[[Law.F0, Law.ZETA_N]] = (n.f0, n.damping_ratio)
+    if c.friction is not None:
+        out[[Law.K_T, Law.MU_S, Law.MU_D, Law.ZETA_T]] = (
+            c.friction.k_t, c.friction.mu_s, c.friction.mu_d, c.friction.damping_ratio)
+    if c.rolling is not None:
+        out[[Law.K_R, Law.MU_R, Law.ZETA_R]] = (c.rolling.k_r, c.rolling.mu_r,
+                                                c.rolling.damping_ratio)
+    return out
 
 
 def _lightest_pair_mass(particles: Particles) -> float:
@@ -492,6 +565,7 @@ class Scene:
                                  "False unless contact.rolling (RollingParameters) is given")
         # not a field (to_dict, replace and eq see none); a replaced Scene rebuilds it
         object.__setattr__(self, "_kernel_contact", kernel_contact_model(self.contact, eff))
+        object.__setattr__(self, "_slots", Slots.of(self._kernel_contact, eff.plasticity))
         walls = tuple(self.walls)
         for index, wall in enumerate(walls):
             if not isinstance(wall, Wall):
@@ -506,6 +580,8 @@ class Scene:
                                          f"None for a wall along the periodic axis {axis} "
                                          "(an extent is not wrapped)")
         object.__setattr__(self, "walls", walls)
+        object.__setattr__(self, "_wall_contacts", tuple(
+            self._wall_kernel_contact(index, wall) for index, wall in enumerate(walls)))
         if self.lees_edwards is not None:
             if not isinstance(self.lees_edwards, LeesEdwards):
                 raise ParameterError("lees_edwards", self.lees_edwards, "a LeesEdwards or None")
@@ -535,6 +611,56 @@ class Scene:
                             steps_per_contact=self.steps_per_contact,
                             rotation=eff.rotation, force=self.force_dt)
             object.__setattr__(self, "dt", float(self.dt))
+
+    def _wall_kernel_contact(self, index: int, wall: Wall) -> ContactModel:
+        """The wall law of ``wall`` as the kernel sees it: the effects applied, composed in
+        the particles' slots (a missing friction or rolling sub-model becomes a frictionless
+        one); ParameterError for a law that needs a slot the particles' law has off."""
+        particles = self.kernel_contact
+        name = f"walls[{index}].contact"
+        if wall.span is not None:
+            a, b = wall.span
+            if max(a, b) >= len(self.walls) or a == b or index in (a, b):
+                raise ParameterError(f"walls[{index}].span", wall.span,
+                                     f"two other walls of the {len(self.walls)}")
+            na, nb = np.array(self.walls[a].normal), np.array(self.walls[b].normal)
+            if not (np.allclose(na, -nb, atol=1e-12)
+                    and abs(float(na @ np.array(wall.normal))) < 1e-12):
+                raise ParameterError(f"walls[{index}].span", wall.span,
+                                     "two opposing walls perpendicular to this one")
+        if wall.contact is None:
+            return particles
+        law = kernel_contact_model(wall.contact, self.effects)
+        if type(law.normal) is not type(particles.normal):
+            raise ParameterError(name, wall.contact,
+                                 f"a wall law with the particles' normal law "
+                                 f"({particles.normal.model})")
+        mine = Slots.of(law, self.effects.plasticity)
+        theirs = self._slots
+        for slot in ("damping", "adhesion", "tangential", "rolling"):
+            if getattr(mine, slot) and not getattr(theirs, slot):
+                raise ParameterError(name, wall.contact,
+                                     f"a wall law without {slot} (the particles' law has "
+                                     "it off, so the kernel has no code for it)")
+        friction, rolling = law.friction, law.rolling
+        if theirs.tangential and friction is None:
+            friction = FrictionParameters(mu_s=0.0, k_t=particles.friction.k_t)
+        if theirs.rolling and rolling is None:
+            rolling = RollingParameters(mu_r=0.0, k_r=particles.rolling.k_r)
+        law = ContactModel(law.normal, friction, rolling)
+        rotation = self.effects.rotation
+        if law.stiffest(2, rotation) > 2.0 * particles.stiffest(2, rotation):
+            raise ParameterError(name, wall.contact,
+                                 "a wall law at most twice as stiff as the particles' "
+                                 f"({2.0 * particles.stiffest(2, rotation):g} N/m)")
+        return law
+
+    def wall_law_vectors(self) -> np.ndarray:
+        """(W, LAW_SIZE): each wall's law vector (:meth:`law_vector` of its wall law)."""
+        out = np.zeros((len(self.walls), LAW_SIZE))
+        for k, law in enumerate(self._wall_contacts):
+            out[k] = law_vector(law)
+        return out
 
     def _check_coincident(self) -> None:
         """ParameterError for the first pair (i, j) whose centres are closer than
@@ -583,25 +709,23 @@ class Scene:
                                   steps_per_contact=self.steps_per_contact,
                                   rotation=self.effects.rotation)
 
+    @property
+    def slots(self) -> Slots:
+        """The contact slots the kernel is compiled for (:class:`micro.contact.slots.Slots`,
+        derived from :attr:`kernel_contact`)."""
+        return self._slots
+
     def law_vector(self) -> np.ndarray:
-        """Kernel parameters: k1, k2, kc, f0, phi_f, zeta_n, k_t, mu_s, mu_d, zeta_t, k_r, mu_r,
-        zeta_r (SI; phi_f = 0 for constant k2; zeros for absent sub-models), indexed by
-        :class:`micro.dem.layout.Law`."""
-        c = self.kernel_contact
-        n = c.normal
-        out = np.zeros(LAW_SIZE)
-        out[[Law.K1, Law.K2, Law.KC, Law.F0, Law.PHI_F, Law.ZETA_N]] = (
-            n.k1, n.k2, n.kc, n.f0, n.phi_f_code(), n.damping_ratio)
-        if c.friction is not None:
-            out[[Law.K_T, Law.MU_S, Law.MU_D, Law.ZETA_T]] = (
-                c.friction.k_t, c.friction.mu_s, c.friction.mu_d, c.friction.damping_ratio)
-        if c.rolling is not None:
-            out[[Law.K_R, Law.MU_R, Law.ZETA_R]] = (c.rolling.k_r, c.rolling.mu_r,
-                                                    c.rolling.damping_ratio)
-        return out
+        """Kernel parameters of the particles' law (:func:`law_vector`)."""
+        return law_vector(self.kernel_contact)
 
     def wall_length(self, index: int) -> float:
+        """The length [m] of wall ``index`` at time 0 (``span``: the distance between its two
+        walls; else ``length``; else the box extent along the wall)."""
         wall = self.walls[index]
+        if wall.span is not None:
+            a, b = wall.span
+            return -(self.walls[a].offset + self.walls[b].offset)
         if wall.length is not None:
             return wall.length
         tangent = np.array([-wall.normal[1], wall.normal[0]])
@@ -720,7 +844,7 @@ class Scene:
 
     # ---- serialisation ----------------------------------------------------------------------
     def to_dict(self) -> dict:
-        """A JSON-able description (arrays as lists)."""
+        """A JSON-able description (arrays as lists; the normal law named by its ``model``)."""
         def conv(obj):
             if dataclasses.is_dataclass(obj):
                 return {f.name: conv(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
@@ -729,7 +853,12 @@ class Scene:
             if isinstance(obj, (list, tuple)):
                 return [conv(v) for v in obj]
             return obj
-        return conv(self)
+        out = conv(self)
+        out["contact"]["normal"]["model"] = self.contact.normal.model
+        for wall, entry in zip(self.walls, out["walls"]):
+            if wall.contact is not None:
+                entry["contact"]["normal"]["model"] = wall.contact.normal.model
+        return out
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict())
@@ -737,18 +866,16 @@ class Scene:
     @classmethod
     def from_json(cls, text: str) -> "Scene":
         data = json.loads(text)
-        c = data["contact"]
-        contact = ContactModel(
-            LudingParameters(**c["normal"]),
-            None if c["friction"] is None else FrictionParameters(**c["friction"]),
-            None if c["rolling"] is None else RollingParameters(**c["rolling"]))
+        contact = contact_from_dict(data["contact"])
         p = data["particles"]
         particles = Particles(np.array(p["position"]), np.array(p["radius"]), p["density"],
                               p["thickness"], np.array(p["velocity"]),
                               np.array(p["angular_velocity"]))
         walls = tuple(Wall(tuple(w["normal"]), w["offset"], tuple(w["velocity"]),
                            None if w["servo"] is None else Servo(**w["servo"]), w["length"],
-                           None if w.get("extent") is None else tuple(w["extent"]))
+                           None if w.get("extent") is None else tuple(w["extent"]),
+                           None if w.get("contact") is None else contact_from_dict(w["contact"]),
+                           None if w.get("span") is None else tuple(w["span"]))
                       for w in data["walls"])
         b = data["box"]
         return cls(particles=particles, contact=contact,

@@ -10,9 +10,10 @@ force                (n, 2) N            always (F^n, needed by the first half k
 omega, torque        (n, 1) rad/s, N m   effects.rotation
 angle                (n, 1) rad          effects.rotation (accumulated rotation)
 pair_i, pair_j       (P,) int64          always (Verlet list, sorted by key i n + j)
-delta_max            (P,) m              effects.plasticity
-spring               (P, 2) m            effects.friction (tangential spring xi)
-rolling_spring       (P, 2) m            effects.rolling
+delta_max            (P,) m              slots.history (a normal law with history,
+                                         plasticity on)
+spring               (P, 2) m            slots.tangential (tangential spring xi)
+rolling_spring       (P, 2) m            slots.rolling
 wall_*               per wall contact    walls present (same history rules)
 wall_servo           (W, 7)              per wall: [servo active, F* N, dt/tau, v_max m/s,
                                          finite, s_lo m, s_hi m] (columns 4-6: the
@@ -37,14 +38,43 @@ from __future__ import annotations
 
 import numpy as np
 
-from micro.dem.layout import BoxEntry, Scalar, ServoColumn
-from micro.dem.neighbours import (build_pairs, build_wall_pairs, carry_history, match_keys)
+from micro.dem.layout import (HEIGHT_SERVO_SIZE, SERVO_SIZE, BoxEntry, HeightServo, Scalar,
+                              ServoColumn)
+from micro.dem.d2.neighbours import (build_pairs, build_wall_pairs, carry_history, match_keys)
 from micro.dem.scene import Scene
+from micro.validation import ParameterError
 
-#: history arrays of particle pairs and of wall contacts, by effect
-PAIR_HISTORY = {"delta_max": "plasticity", "spring": "friction", "rolling_spring": "rolling"}
-WALL_HISTORY = {"wall_delta_max": "plasticity", "wall_spring": "friction",
+#: history arrays of particle pairs and of wall contacts, by the slot they belong to
+#: (:class:`micro.contact.slots.Slots`)
+PAIR_HISTORY = {"delta_max": "history", "spring": "tangential", "rolling_spring": "rolling"}
+WALL_HISTORY = {"wall_delta_max": "history", "wall_spring": "tangential",
                 "wall_rolling_spring": "rolling"}
+
+
+def height_servo(scene: Scene) -> np.ndarray:
+    """The kernel's height-servo array of ``scene`` (layout :class:`micro.dem.layout.
+    HeightServo`; all zeros without a stress-controlled Lees-Edwards cell). The gain is
+    g = control_interval dt / (relaxation_contacts t_c); the stiffness the normal law's elastic
+    (un/reloading) stiffness; the cap 0.01 mean diameters."""
+    out = np.zeros(HEIGHT_SERVO_SIZE)
+    le = scene.lees_edwards
+    if le is None or le.normal_stress is None:
+        return out
+    p = scene.particles
+    out[HeightServo.ACTIVE] = 1.0
+    out[HeightServo.TARGET] = le.normal_stress
+    out[HeightServo.INTERVAL] = le.control_interval
+    out[HeightServo.GAIN] = le.control_interval * scene.dt / (le.relaxation_contacts
+                                                               * scene.collision_time)
+    # integral_gain None: the critically damped g / 4 (the LeesEdwards docstring)
+    out[HeightServo.STIFFNESS] = scene.kernel_contact.normal.elastic_stiffness
+    out[HeightServo.THICKNESS] = p.thickness
+    out[HeightServo.DISC_AREA] = float(np.pi * np.sum(p.radius**2))
+    out[HeightServo.CAP] = 0.01 * p.mean_diameter
+    out[HeightServo.SHEAR_RATE] = le.shear_rate
+    out[HeightServo.INTEGRAL_GAIN] = (0.25 * out[HeightServo.GAIN] if le.integral_gain is None
+                                      else le.integral_gain)
+    return out
 
 
 def _read_only(view: np.ndarray) -> np.ndarray:
@@ -56,7 +86,7 @@ def _read_only(view: np.ndarray) -> np.ndarray:
 class State:
     """All per-particle, per-pair and per-wall arrays plus the scalar clocks of a run."""
 
-    SCALARS = ("time", "dt", "le_shift", "skin", "explode_fraction")
+    SCALARS = ("time", "dt", "le_shift", "skin", "explode_fraction", "height_integral")
 
     def __init__(self, scene: Scene):
         self.scene = scene
@@ -83,7 +113,8 @@ class State:
         self.box = np.array([box.lower[0], box.lower[1], box.length[0], box.length[1],
                              float(box.periodic[0]), float(box.periodic[1]), 0.0,
                              0.0 if le is None else le.shear_rate * ly])
-        self.scalars = np.array([0.0, scene.dt, 0.0, scene.skin, scene.explode_fraction])
+        self.scalars = np.array([0.0, scene.dt, 0.0, scene.skin, scene.explode_fraction, 0.0])
+        self.height_servo = height_servo(scene)
         self.counters = np.zeros(1, dtype=np.int64)
         self.law = scene.law_vector()
         self.gravity = np.array(scene.gravity) if eff.gravity else None
@@ -92,10 +123,14 @@ class State:
         self.wall_normal = np.array([w.normal for w in walls], dtype=float).reshape(nw, 2)
         self.wall_offset = np.array([w.offset for w in walls], dtype=float)
         self.wall_velocity = np.array([w.velocity for w in walls], dtype=float).reshape(nw, 2)
-        self.wall_servo = np.zeros((nw, 7))
+        self.wall_law = scene.wall_law_vectors()
+        self.wall_servo = np.zeros((nw, SERVO_SIZE))
+        self.wall_servo[:, [ServoColumn.SPAN_A, ServoColumn.SPAN_B]] = -1.0
         for k, w in enumerate(walls):
             if w.extent is not None:
                 self.wall_servo[k, 4:7] = (1.0, w.extent[0], w.extent[1])
+            if w.span is not None:
+                self.wall_servo[k, [ServoColumn.SPAN_A, ServoColumn.SPAN_B]] = w.span
         for k, w in enumerate(walls):
             if w.servo is not None:
                 t_c = scene.collision_time
@@ -103,19 +138,23 @@ class State:
                 alpha = scene.dt / (w.servo.relaxation_contacts * t_c)   # = dt / tau
                 target = w.servo.stress * scene.wall_length(k) * p.thickness
                 self.wall_servo[k, :4] = (1.0, target, alpha, vmax)
+                self.wall_servo[k, ServoColumn.STRESS] = w.servo.stress * p.thickness
+                self.wall_servo[k, ServoColumn.INTEGRAL_GAIN] = (
+                    0.25 * alpha if w.servo.integral_gain is None else w.servo.integral_gain)
         self.wall_force = np.zeros((nw, 2))
         self.wall_obs = np.zeros((nw, 4))
         self.wall_disp = np.zeros(nw)
         self.pair_i = np.zeros(0, dtype=np.int64)
         self.pair_j = np.zeros(0, dtype=np.int64)
-        self.delta_max = np.zeros(0) if eff.plasticity else None
-        self.spring = np.zeros((0, 2)) if eff.friction else None
-        self.rolling_spring = np.zeros((0, 2)) if eff.rolling else None
+        slots = scene.slots
+        self.delta_max = np.zeros(0) if slots.history else None
+        self.spring = np.zeros((0, 2)) if slots.tangential else None
+        self.rolling_spring = np.zeros((0, 2)) if slots.rolling else None
         self.wall_w = np.zeros(0, dtype=np.int64)
         self.wall_i = np.zeros(0, dtype=np.int64)
-        self.wall_delta_max = np.zeros(0) if eff.plasticity else None
-        self.wall_spring = np.zeros((0, 2)) if eff.friction else None
-        self.wall_rolling_spring = np.zeros((0, 2)) if eff.rolling else None
+        self.wall_delta_max = np.zeros(0) if slots.history else None
+        self.wall_spring = np.zeros((0, 2)) if slots.tangential else None
+        self.wall_rolling_spring = np.zeros((0, 2)) if slots.rolling else None
         self.rebuilds = 0
         self.wrap()
         self.rebuild()
@@ -161,11 +200,20 @@ class State:
     ARRAYS = ("position", "velocity", "force", "displacement", "omega", "torque", "angle",
               "pair_i", "pair_j", "delta_max", "spring", "rolling_spring", "wall_w", "wall_i",
               "wall_delta_max", "wall_spring", "wall_rolling_spring", "wall_offset",
-              "wall_velocity", "wall_force", "wall_obs", "wall_disp", "wall_extent", "box",
-              "scalars", "counters")
-    #: arrays a checkpoint may lack (written since finite walls exist; the scene's initial
-    #: extent is exact for the infinite walls of older files)
-    OPTIONAL_ARRAYS = ("wall_extent",)
+              "wall_velocity", "wall_force", "wall_obs", "wall_disp", "wall_extent",
+              "wall_servo_integral", "box", "scalars", "counters")
+    #: arrays a checkpoint may lack (written since finite walls / the servos' integral terms
+    #: exist; the scene's initial extent and a zero integral are exact for older files)
+    OPTIONAL_ARRAYS = ("wall_extent", "wall_servo_integral")
+
+    @property
+    def wall_servo_integral(self) -> np.ndarray:
+        """The integral term I [N] of each wall servo: a view of ``wall_servo``."""
+        return self.wall_servo[:, ServoColumn.INTEGRAL]
+
+    @wall_servo_integral.setter
+    def wall_servo_integral(self, value) -> None:
+        self.wall_servo[:, ServoColumn.INTEGRAL] = value
 
     @property
     def wall_extent(self) -> np.ndarray:
@@ -191,8 +239,15 @@ class State:
                                                  and name not in arrays):
                 continue
             value = np.array(arrays[name])
+            if name == "scalars" and value.size < state.scalars.size:
+                # a checkpoint written before the in-kernel height integral: it starts at 0
+                value = np.concatenate([value, state.scalars[value.size:]])
             setattr(state, name, value.astype(getattr(state, name).dtype))
         state.rebuilds = int(np.asarray(arrays.get("rebuilds", [0]))[0])
+        for wall in np.flatnonzero(state.wall_servo[:, ServoColumn.SPAN_A] >= 0):
+            # a spanning wall's target follows the walls' current, not their initial, offsets
+            state.wall_servo[wall, ServoColumn.TARGET] = (
+                state.wall_servo[wall, ServoColumn.STRESS] * state.wall_length(wall))
         return state
 
     @property
@@ -256,8 +311,28 @@ class State:
         return _read_only(self.wall_servo[:, ServoColumn.S_LO:ServoColumn.S_HI + 1])
 
     def set_servo_target(self, wall: int, force: float) -> None:
-        """Aim the servo of ``wall`` at the force ``force`` [N] from the next step on."""
+        """Aim the servo of ``wall`` at the force ``force`` [N] from the next step on (a wall
+        with a ``span`` follows a stress instead: :meth:`set_servo_stress`)."""
+        if self.wall_servo[wall, ServoColumn.SPAN_A] >= 0:
+            raise ParameterError("wall", wall, "a wall without a span (a spanning wall's "
+                                 "target force follows its length: State.set_servo_stress)")
         self.wall_servo[wall, ServoColumn.TARGET] = force
+
+    def set_servo_stress(self, wall: int, sigma: float) -> None:
+        """Aim the servo of ``wall`` at the stress ``sigma`` [Pa] from the next step on:
+        F* = sigma L L_z with the wall's current length L (a spanning wall's follows the box in
+        the kernel)."""
+        thickness = self.scene.particles.thickness
+        self.wall_servo[wall, ServoColumn.STRESS] = sigma * thickness
+        self.wall_servo[wall, ServoColumn.TARGET] = sigma * self.wall_length(wall) * thickness
+
+    def wall_length(self, wall: int) -> float:
+        """The current length [m] of ``wall``: the distance between the two walls it spans, or
+        its scene length."""
+        a, b = (int(v) for v in self.wall_servo[wall, [ServoColumn.SPAN_A, ServoColumn.SPAN_B]])
+        if a >= 0:
+            return float(-(self.wall_offset[a] + self.wall_offset[b]))
+        return self.scene.wall_length(wall)
 
     def release_servo(self, wall: int) -> None:
         """Switch the servo of ``wall`` off: from the next step on it keeps its current velocity

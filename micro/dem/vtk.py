@@ -19,7 +19,7 @@ import os
 import meshio
 import numpy as np
 
-from micro.dem.neighbours import minimum_image
+from micro.dem.d2.neighbours import minimum_image
 
 
 def particle_stress(engine) -> np.ndarray:

@@ -2,11 +2,11 @@
 
 * A wall is a rigid infinite line {x : n . x = offset} (2D; a plane in 3D) with unit normal n
   pointing into the particles. It is treated as a particle of infinite mass and infinite
-  radius: the same contact law (:func:`micro.dem.pair_law.contact_law`) with
+  radius: the same contact law (:func:`micro.dem.d2.pair_law.contact_law`) with
   a12 = 2 a_i (twice the reduced radius of a disc against a flat), m_eff = m_i, overlap
   delta = a_i - (n . x_i - offset), contact normal n, wall velocity v_w in the relative
   velocity (tangential part: a sliding wall; normal part: a moving wall), no wall rotation.
-  Kernel: :func:`micro.dem.kernels.wall_forces`.
+  Kernel: :func:`micro.dem.d2.kernels.wall_forces`.
 * A moving wall advances its offset by (v_w . n) dt per step; wall contacts are kept in their
   own Verlet list (key w n + i), rebuilt when max|displacement| + wall travel > skin.
 * A finite wall (``Wall(..., extent=(t_lo, t_hi))``) occupies the interval t_lo <= t . x <= t_hi
@@ -20,10 +20,10 @@
 * Stress control (:class:`micro.dem.scene.Servo`): v_n = (F* - F) / (k_wall tau) with
   tau = relaxation_contacts * t_c (default 10 contact times), k_wall the summed branch
   stiffness of the wall's contacts, clipped to max_speed; a wall without contacts approaches at
-  max_speed. Kernel: :func:`micro.dem.kernels.servo_update`.
-* Periodic axes: minimum image (:func:`micro.dem.neighbours.minimum_image`); Lees-Edwards shear
+  max_speed. Kernel: :func:`micro.dem.d2.kernels.servo_update`.
+* Periodic axes: minimum image (:func:`micro.dem.d2.neighbours.minimum_image`); Lees-Edwards shear
   of a doubly periodic cell: images across y are shifted by +-offset(t) = +-gamma_dot L_y t in
-  x and move with +-gamma_dot L_y (:func:`micro.dem.integrate.wrap_range`).
+  x and move with +-gamma_dot L_y (:func:`micro.dem.d2.integrate.wrap_range`).
 
 This module offers the Python-side wall builder :func:`segment` (a finite wall).
 """

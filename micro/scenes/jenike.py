@@ -38,7 +38,9 @@ shears at about 1-3 mm/min, i.e. I ~ 1e-6 for 3 um TiO2 at 3 kPa).
 Measurements (:func:`jenike_measurements`): the shear force the drive exerts on the upper ring,
 F_s = -sum_k F_x,k over its walls (side walls, lid and its rim; F_k is the force of the particles
 on wall k), tau = F_s / (W L_z); the lid normal force F_N (compression positive),
-sigma_lid = F_N / (W L_z); the lid height; the shear displacement u.
+sigma_lid = F_N / (W L_z); the lid height; the shear displacement u. :func:`drive` drives the
+ring by a displacement and yields a reading after every chunk of steps (the split-plane record
+and the motion window of :mod:`micro.scenes.jenike_shear` read more at each one).
 
 :func:`jenike_cell` returns a :class:`JenikeCell` (scene and :class:`JenikeGeometry`), which
 implements the cell protocol (:class:`micro.scenes.cell.Cell`): a fresh or continued engine, a
@@ -211,7 +213,7 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
         warnings.warn(f"the fill left overlaps up to {worst / d:.3g} d (max_overlap = "
                       f"{max_overlap:g} d): a plastic law stores them as a preload, so the "
                       f"packing behaves as consolidated above sigma; fill below jamming and "
-                      f"consolidate (as studies.shear_porosity does)", AuditWarning,
+                      f"consolidate (micro.scenes.jenike_preparation)", AuditWarning,
                       stacklevel=2)
     particles = Particles(position, packing.radius, density=packing.density,
                           thickness=packing.thickness)
@@ -280,18 +282,28 @@ def jenike_measurements(engine, geometry: JenikeGeometry) -> JenikeReading:
                          lower_shear_force=lower)
 
 
-def _drive(engine, geometry: JenikeGeometry, displacement: float, chunk: int):
-    """Drive the upper ring until it has travelled a further ``displacement`` [m], reading the
-    cell every ``chunk`` steps; returns (readings, steps)."""
+def drive(engine, geometry: JenikeGeometry, displacement: float, chunk: int):
+    """Drive the upper ring at ``geometry.drive_velocity`` [m/s] until it has travelled a
+    further ``displacement`` [m] (u - u_start >= displacement), advancing ``chunk`` steps at a
+    time (unobserved). A generator: yields the :class:`JenikeReading` after each chunk, the
+    last one the first at or past the target; at each yield the engine's state is that of the
+    reading, so the caller may read more of it (e.g. the wall forces) before the next chunk."""
     set_drive(engine, geometry, geometry.drive_velocity)
     start = jenike_measurements(engine, geometry).shear_displacement
-    rows, steps = [], []
     while True:
         engine.advance(chunk, observe=False)
-        rows.append(jenike_measurements(engine, geometry))
+        reading = jenike_measurements(engine, geometry)
+        yield reading
+        if reading.shear_displacement - start >= displacement:
+            return
+
+
+def _drive(engine, geometry: JenikeGeometry, displacement: float, chunk: int):
+    """:func:`drive` to the end; returns (readings, steps)."""
+    rows, steps = [], []
+    for reading in drive(engine, geometry, displacement, chunk):
+        rows.append(reading)
         steps.append(engine.state.step)
-        if rows[-1].shear_displacement - start >= displacement:
-            break
     return rows, steps
 
 

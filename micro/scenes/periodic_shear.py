@@ -17,6 +17,7 @@ the shear stopped (the height servo still on) and shear at the cell's rate, samp
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,9 +140,7 @@ def with_normal_stress(engine: Engine, sigma: float, shear_rate: float | None = 
     if le is None:
         raise ParameterError("engine", engine, "an engine of a Lees-Edwards cell")
     rate = le.shear_rate if shear_rate is None else float(shear_rate)
-    servo = LeesEdwards(rate, normal_stress=positive("sigma", sigma),
-                        relaxation_contacts=le.relaxation_contacts,
-                        control_interval=le.control_interval)
+    servo = dataclasses.replace(le, shear_rate=rate, normal_stress=positive("sigma", sigma))
     new_scene = scene.replace(contact=contact or scene.contact, dt=scene.dt, lees_edwards=servo)
     return engine.continue_with(new_scene)   # the image velocity follows the new rate
 

@@ -20,7 +20,8 @@
 4. **Homogenization**: yield locus per set (:func:`homogenize.yield_locus.evaluate`: phi_lin,
    cohesion, sigma_c, sigma_1, ffc with the DEM-scatter intervals), the band of the loci, the
    coarse-grained fields of the central presheared cell (Gaussian w = d/2 on a d/4 grid, at
-   least 3 w inside the periodic box, whose images the kernel does not wrap).
+   least the kernel's support, 5 w, inside the periodic box, whose images the kernel does not
+   wrap).
 5. **Continuum check** of the central locus with the FEM split box
    (:func:`macro.consistency.check_consistency`): the DEM tau of each point with its 95 %
    prediction interval about the fitted locus (t quantile, n - 2 degrees of freedom) against
@@ -73,7 +74,7 @@ from studies.pipeline.runs import preshear_spec, yield_runs
 from studies.pipeline.uncertainty import (NOMINAL_AREA_FRACTION, NOMINAL_COORDINATION,
                                           parameter_sets, typical_contact_force)
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
-                            write_json)
+                            plain, write_json)
 
 SIGMA_PRE = 3e3      # Pa
 DIAMETER = 3e-6      # m, mean disc diameter of the cells (and their thickness L_z)
@@ -246,11 +247,12 @@ def _fields(chain, out):
     snapshot = Snapshot(**contact_arrays(engine))
     d = scene.particles.mean_diameter
     width = 0.5 * d
+    kernel = Gaussian(width)
     (x0, y0), (lx, ly) = engine.state.box_origin, engine.state.box_length
-    margin = 3.0 * width
+    margin = kernel.cutoff      # the kernel's support (5 w) stays inside the box
     grid = Grid.from_bounds((x0 + margin, y0 + margin),
                             (x0 + lx - margin, y0 + ly - margin), 0.25 * d)
-    fields = coarse_grain(snapshot, grid, Gaussian(width))
+    fields = coarse_grain(snapshot, grid, kernel)
     write_vtk(fields, out / "fields.vti")
     write_hdf5(fields, out / "fields.h5")
     report.field_maps_figure(fields, out / "fields.png")
@@ -445,7 +447,7 @@ def main(argv=None):
               "fem_passed": fem["passed"], "failures": [f"{f['stage']}: {f['what']}"
                                                          for f in failures],
               "wall_seconds": results["wall_seconds"]})
-    return results
+    return plain(results)       # as written to results.json (an infinite ffc bound as "inf")
 
 
 def _scaling(pres):

@@ -5,14 +5,17 @@ Tolerance notes (h = grid spacing):
   (quad tolerances 1e-13): 1e-10.
 * Grid sums approximate the domain integral by the trapezoid rule (the field vanishes on the
   grid edges). Lucy is smooth (C^2 at the cutoff): observed errors 1e-8 (2D, h = c/30) and
-  1e-6 (3D, h = c/8); tolerances 1e-6 / 1e-5. The cut Gaussian jumps by e^-4.5 = 1.1 % of its
-  peak at r = 3w, so the grid sum errs by the lattice count of nodes across that circle:
-  worst case ~ jump * perimeter * h/2 ~ 2e-3 at h = w/10, observed 2e-5 (errors of random sign);
-  tolerance 2e-4.
+  1e-6 (3D, h = c/8); tolerances 1e-6 / 1e-5. The default Gaussian (cut 5 w) jumps by
+  e^-12.5 = 4e-6 of its peak at r = 5w, and its support reaches 1 w past the grid edge for the
+  outermost particles (tail mass beyond 4 w: e^-8 = 3e-4, for a few particles only): observed
+  6.5e-6 (mass 4.5e-6); tolerance 5e-5. (With cut 3 the jump is e^-4.5 = 1.1 %: observed 6e-6
+  here, worst case ~ jump * perimeter * h/2 ~ 2e-3.)
 * A lattice is uniform only on average: the CG value at a point aliases the lattice period
-  through the kernel's Fourier transform at 2 pi/d. Lucy (c = 6d) shows 5e-5, the cut Gaussian
-  (w = 2d) 1.4e-3 (its cut decays slowly in Fourier space); tolerances 2e-4 and 3e-3. The
-  average over one lattice period is exact up to the grid sum (tolerances as above).
+  through the kernel's Fourier transform at 2 pi/d. Lucy (c = 6d) shows 5e-5, the Gaussian
+  (w = 2d) cut at 3 w 1.4e-3 (its cut decays slowly in Fourier space), at the default 5 w
+  6.2e-7; tolerances 2e-4, 3e-3 and 1e-5. The average over one lattice period is exact up to
+  the grid sum: observed 4e-5 (cut 3), 2e-8 (cut 5), < 1e-8 (Lucy); tolerances 2e-4, 2e-7, 1e-7.
+* Gradients (test_stress_divergence_converges_in_a_static_packing): see that test.
 """
 import math
 
@@ -99,7 +102,7 @@ def love_weber_total(snap):
             + np.einsum("ci,cj->ij", snap.wall_forces, snap.wall_branch))
 
 
-@pytest.mark.parametrize("kernel, tol", [(Gaussian(D), 2e-4), (Lucy(3 * D), 1e-6)], ids=["gauss", "lucy"])
+@pytest.mark.parametrize("kernel, tol", [(Gaussian(D), 5e-5), (Lucy(3 * D), 1e-6)], ids=["gauss", "lucy"])
 def test_sum_rules_2d(kernel, tol):
     snap = random_snapshot()
     grid = Grid.from_bounds((0.0, 0.0), (12e-3, 12e-3), D / 10)      # kernels fully inside
@@ -156,8 +159,10 @@ def test_fields_against_brute_force():
         np.testing.assert_allclose(f.solid_fraction[idx], (np.pi * snap.radii**2 * phi).sum(), rtol=1e-12)
 
 
-@pytest.mark.parametrize("kernel, tol", [(Gaussian(2 * D), 3e-3), (Lucy(6 * D), 2e-4)], ids=["gauss", "lucy"])
-def test_uniform_lattice_stress_equals_love_weber(lattice, kernel, tol):
+@pytest.mark.parametrize("kernel, tol, ptol", [(Gaussian(2 * D, cut=3.0), 3e-3, 2e-4),
+                                               (Gaussian(2 * D), 1e-5, 2e-7), (Lucy(6 * D), 2e-4, 1e-7)],
+                         ids=["gauss-cut3", "gauss", "lucy"])
+def test_uniform_lattice_stress_equals_love_weber(lattice, kernel, tol, ptol):
     snap = lattice("square", n=36, d=D, force=2e-3)
     lw = contact_stress(snap, Box((12.5 * D,) * 2, (22.5 * D,) * 2))     # = f / (d L_z) I exactly
     grid = Grid((13 * D, 13 * D), (D / 10, D / 10), (30, 30))            # three lattice periods
@@ -165,7 +170,6 @@ def test_uniform_lattice_stress_equals_love_weber(lattice, kernel, tol):
     s = f.contact_stress
     np.testing.assert_allclose(s, np.broadcast_to(lw, s.shape), rtol=0, atol=tol * lw[0, 0])
     period = s[:10, :10].mean(axis=(0, 1))
-    ptol = 1e-7 if isinstance(kernel, Lucy) else 2e-4
     np.testing.assert_allclose(period, lw, rtol=0, atol=ptol * lw[0, 0])
     np.testing.assert_allclose(f.fabric, np.broadcast_to(2 * np.eye(2), f.fabric.shape), atol=1e-12)
     np.testing.assert_allclose(f.coordination, 4.0, rtol=1e-13)
@@ -246,3 +250,92 @@ def test_cg_input_errors():
         Gaussian(-1.0)
     with pytest.raises(ValueError, match=r"spacing = \(1.0, 0.0\).*each > 0"):
         Grid((0, 0), (1.0, 0.0), (2, 2))
+
+
+def equilibrium_packing(n_side=21, d=D, seed=0):
+    """A static packing built independently of the CG code: discs on a square lattice jittered by
+    +-0.2 d, a contact between every pair closer than 1.25 d, random compressive forces
+    f0 = 2 mN (l / d)(1 + 0.3 xi) along the branch vectors l, projected (least squares) onto
+    the forces that balance every particle more than 3 d inside the packing. Returns the
+    snapshot, the largest residual net force of those particles over the largest contact force,
+    and their bounds [m]."""
+    rng = np.random.default_rng(seed)
+    g = np.stack(np.meshgrid(np.arange(n_side), np.arange(n_side), indexing="ij"), -1).reshape(-1, 2)
+    pos = (g + rng.uniform(-0.2, 0.2, g.shape)) * d
+    dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1)
+    i, j = np.nonzero(np.triu((dist < 1.25 * d) & (dist > 0)))
+    branch = pos[i] - pos[j]
+    f0 = 2e-3 * branch / d * (1 + 0.3 * rng.standard_normal((i.size, 1)))
+    lo, hi = 3 * d, (n_side - 4) * d
+    balanced = np.nonzero(np.all((pos > lo) & (pos < hi), axis=1))[0]
+    row = {p: k for k, p in enumerate(balanced)}
+    A = np.zeros((2 * balanced.size, 2 * i.size))     # net force on i from the contacts (i, j)
+    for c, (a, b) in enumerate(zip(i, j)):
+        for p, sign in ((a, 1.0), (b, -1.0)):
+            if p in row:
+                A[2 * row[p]:2 * row[p] + 2, 2 * c:2 * c + 2] += sign * np.eye(2)
+    x0 = f0.ravel()
+    y = np.linalg.lstsq(A @ A.T, A @ x0, rcond=None)[0]
+    forces = (x0 - A.T @ y).reshape(-1, 2)
+    residual = np.abs(A @ forces.ravel()).max() / np.abs(forces).max()
+    r = np.full(len(pos), d / 2)
+    snap = Snapshot(positions=pos, radii=r, masses=2500 * np.pi * r**2 * d, contacts=np.c_[i, j],
+                    forces=forces, thickness=d)
+    return snap, residual, (lo, hi)
+
+
+def _divergence_rms(snap, kernel, width, h, centre):
+    """rms over the interior nodes of |div sigma| [Pa/m] by central differences (numpy.gradient)
+    on a 2 w x 2 w grid of spacing h, in units of max |sigma| / w."""
+    grid = Grid.from_bounds(tuple(centre - width), tuple(centre + width), h)
+    s = coarse_grain(snap, grid, kernel).contact_stress
+    div = np.stack([np.gradient(s[..., a, 0], h, axis=0) + np.gradient(s[..., a, 1], h, axis=1)
+                    for a in range(2)], axis=-1)[2:-2, 2:-2]
+    return float(np.sqrt(np.mean(np.sum(div**2, axis=-1)))) / (np.abs(s).max() / width)
+
+
+@pytest.mark.parametrize("kernel, converges", [(Gaussian(D), True), (Lucy(D / 0.299), True),
+                                               (Gaussian(D, cut=3.0), False)],
+                         ids=["gauss", "lucy", "gauss-cut3"])
+def test_stress_divergence_converges_in_a_static_packing(kernel, converges):
+    """div sigma = 0 where every particle within the kernel's reach is in force balance (exact
+    for the CG contact stress with line integrals: div sigma = -sum_p F_p phi(r - x_p)). Its
+    central-difference estimate must fall as h^2 for a kernel without a jump. Measured over
+    packing seeds 0-4, rms |div sigma| w / max|sigma| at h = w/4, w/8, w/16 (errors 6e-4-2e-3,
+    then 5e-5-9e-5 at w/16; order p = log2(e_h / e_h/2)): default Gaussian (cut 5 w)
+    p = 1.83-2.14 (w/4 -> w/8), 1.94-2.07 (w/8 -> w/16); Lucy 1.83-2.12, 1.89-2.07. The
+    Gaussian cut at 3 w stalls at 8e-4-2e-3 (p = -0.26 to 0.05 at the last halving): the
+    kernel's jump at r = 3 w, which no grid resolves (docs/homogenize.md, "Gradients of
+    coarse-grained fields"). Accepted: p > 1.5 at the first halving and 1.75 < p < 2.25 at the
+    second, resp. p < 0.8 at the second."""
+    snap, residual, (lo, hi) = equilibrium_packing()
+    assert residual < 1e-12                          # the packing is static (to round-off)
+    centre = np.array([10 * D, 10 * D])
+    assert np.all(centre - D - kernel.cutoff > lo) and np.all(centre + D + kernel.cutoff < hi)
+    errors = [_divergence_rms(snap, kernel, D, D / n, centre) for n in (4, 8, 16)]
+    order = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    if converges:
+        assert order[0] > 1.5 and 1.75 < order[1] < 2.25, (errors, order)
+    else:
+        assert order[1] < 0.8, (errors, order)
+
+
+def test_vorticity_converges_with_the_grid():
+    """coarse_grain's own gradient: the vorticity of a shear flow u = (gd y, 0) plus random
+    velocities on a jittered packing, on grids h = w/4, w/8, w/16 (common nodes): for central
+    differences of a smooth field the differences between successive grids fall by 4.
+    Measured (packing seeds 0-4, velocity seeds 3-7): ratios 3.79-4.04 for the default Gaussian;
+    0.56-0.66 (no convergence: the differences grow) for the Gaussian cut at 3 w. Accepted: > 3,
+    resp. < 1.5."""
+    base, _, _ = equilibrium_packing()
+    rng = np.random.default_rng(3)
+    vel = np.c_[100.0 * base.positions[:, 1], np.zeros(base.n_particles)] + 0.02 * rng.standard_normal(
+        (base.n_particles, 2))
+    snap = Snapshot(positions=base.positions, radii=base.radii, masses=base.masses, velocities=vel,
+                    contacts=base.contacts, forces=base.forces, thickness=base.thickness)
+    for kernel, converges in ((Gaussian(D), True), (Gaussian(D, cut=3.0), False)):
+        fields = [coarse_grain(snap, Grid.from_bounds((9 * D, 9 * D), (11 * D, 11 * D), D / n), kernel).vorticity
+                  for n in (4, 8, 16)]
+        diffs = [np.sqrt(np.mean((a - b[::2, ::2])[1:-1, 1:-1] ** 2)) for a, b in zip(fields[:-1], fields[1:])]
+        ratio = diffs[0] / diffs[1]
+        assert (ratio > 3.0) if converges else (ratio < 1.5), (kernel, diffs)

@@ -4,6 +4,7 @@ Tolerances: a locus built from exact points is recovered to round-off. The least
 line and the quadratic for the circle centre each lose a few digits to cancellation
 (sums of O(1e4) Pa values, B^2 - AC), so "round-off" is taken as a relative 1e-10.
 """
+import json
 import math
 
 import numpy as np
@@ -161,10 +162,11 @@ def test_two_points_have_no_intervals():
 
 
 def test_bootstrap_interval_width_matches_theory():
-    """Replicates z_k * s + tau_k with a fixed standardised z (mean 0, population std 1): the
-    bootstrap of each point's mean then has std s / sqrt(m) exactly, so the OLS intercept has
-    std s/sqrt(m) sqrt(1/n + mean^2/Sxx). Percentile half-width vs 1.96 x that: Monte-Carlo
-    error of the 2.5/97.5 percentiles with B = 4000 is about 3 %, so 10 % is the tolerance."""
+    """Replicates z_k * s + tau_k with a fixed standardised z (mean 0, population std 1): each
+    point's mean has the standard error s / sqrt(m - 1) (ddof 1), so the OLS intercept's is
+    se0 = s / sqrt(m - 1) sqrt(1/n + mean^2/Sxx). The studentised half-width is se0 times the
+    mean of |T*| quantiles, about 1.96-2.0 for 4 x 40 samples; against 1.96 se0 the Monte-Carlo
+    error of the 2.5/97.5 % quantiles with B = 4000 (about 3 %) sets the tolerance 10 %."""
     c, b = 800.0, math.tan(math.radians(28))
     sig = np.array([1000.0, 2500.0, 4000.0, 5500.0])
     tau = c + b * sig
@@ -176,7 +178,7 @@ def test_bootstrap_interval_width_matches_theory():
     loc = evaluate((8000.0, c + b * 8000.0 - 500.0), list(zip(sig, tau)), replicates=reps,
                    n_bootstrap=4000, seed=11)
     sxx = ((sig - sig.mean()) ** 2).sum()
-    sd_c = s / math.sqrt(m) * math.sqrt(1 / sig.size + sig.mean() ** 2 / sxx)
+    sd_c = s / math.sqrt(m - 1) * math.sqrt(1 / sig.size + sig.mean() ** 2 / sxx)
     lo, hi = loc.cohesion_interval
     assert (hi - lo) / 2 == pytest.approx(1.96 * sd_c, rel=0.10)
     assert lo < loc.cohesion < hi
@@ -318,29 +320,180 @@ def test_preshear_slightly_above_the_locus_takes_the_stated_fallback():
                     above_tolerance=2 * margin).case == mohr.CASE_ABOVE
 
 
-def test_bootstrap_intervals_cover_the_truth_at_the_nominal_rate():
-    """Synthetic noisy yield-locus data: 5 shear points, each the mean of 20 time windows with
-    normal scatter of 150 Pa. Over 300 seeds the 95 % percentile-bootstrap intervals of c and
-    phi_lin must cover the truth within 3 binomial standard deviations (3.8 points) of 95 %,
-    less the known small-sample shrinkage of the bootstrap of a mean ((m - 1)/m in variance:
-    0.5 points at m = 20), so the accepted band is [0.907, 0.988]."""
-    c, phi = 1130.0, 20.0
-    b = math.tan(math.radians(phi))
-    sig = np.array([800.0, 1500.0, 2200.0, 2900.0, 3600.0])
-    sp = 4500.0
-    tp = c + b * sp - 400.0
-    seeds, windows, scatter = 300, 20, 150.0
-    hits = np.zeros(2)
-    for seed in range(seeds):
+COVERAGE_LOCUS = dict(c=1130.0, phi=20.0, sig=(800.0, 1500.0, 2200.0, 2900.0, 3600.0), sp=4500.0,
+                      below=400.0, scatter=150.0)
+
+
+def bootstrap_coverage(windows, draws, preshear_replicates=False, n_bootstrap=500, first_seed=0):
+    """Fraction of seeded synthetic data sets whose bootstrap intervals (confidence 0.95) hold
+    the true c, phi_lin, sigma_c, sigma_1 and ffc. Truth: the locus ``COVERAGE_LOCUS`` (c, phi)
+    and its preshear point (sp, c + sp tan(phi) - below); data: per shear point (and, if asked,
+    for tau_pre) ``windows`` independent normal tau samples of std ``scatter``."""
+    L = COVERAGE_LOCUS
+    b = math.tan(math.radians(L["phi"]))
+    sig = np.array(L["sig"])
+    tp = L["c"] + b * L["sp"] - L["below"]
+    truth = evaluate((L["sp"], tp), [(s, L["c"] + b * s) for s in sig])
+    names = ("cohesion", "phi_lin", "sigma_c", "sigma_1", "ffc")
+    hits = np.zeros(len(names))
+    for seed in range(first_seed, first_seed + draws):
         rng = np.random.default_rng(seed)
-        samples = [c + b * s + scatter * rng.standard_normal(windows) for s in sig]
-        points = [(s, float(x.mean())) for s, x in zip(sig, samples)]
-        loc = evaluate((sp, tp), points, replicates=samples, n_bootstrap=400, seed=seed)
-        hits += [loc.cohesion_interval[0] <= c <= loc.cohesion_interval[1],
-                 loc.phi_lin_interval[0] <= phi <= loc.phi_lin_interval[1]]
-    coverage = hits / seeds
-    tolerance = 3 * math.sqrt(0.95 * 0.05 / seeds)
-    assert np.all(coverage >= 0.95 - tolerance - 0.005) and np.all(coverage <= 0.95 + tolerance), coverage
+        samples = [L["c"] + b * s + L["scatter"] * rng.standard_normal(windows) for s in sig]
+        kwargs, tau_pre = {}, tp
+        if preshear_replicates:
+            kwargs["preshear_replicates"] = tp + L["scatter"] * rng.standard_normal(windows)
+            tau_pre = float(kwargs["preshear_replicates"].mean())
+        loc = evaluate((L["sp"], tau_pre), [(s, float(x.mean())) for s, x in zip(sig, samples)],
+                       replicates=samples, n_bootstrap=n_bootstrap, seed=seed, **kwargs)
+        hits += [getattr(loc, f"{n}_interval")[0] <= getattr(truth, n) <= getattr(loc, f"{n}_interval")[1]
+                 for n in names]
+    return dict(zip(names, hits / draws))
+
+
+def _within(coverage, expected, draws):
+    """coverage within 3 binomial standard deviations of ``expected``."""
+    return abs(coverage - expected) <= 3 * math.sqrt(expected * (1 - expected) / draws)
+
+
+def test_bootstrap_intervals_cover_the_truth():
+    """Studentised bootstrap, 5 samples per shear point (the hardest case of the docs table),
+    600 seeded data sets (seeds 10000-10599), B = 500. Measured on four other sets of 1000
+    data sets (seeds 0-999, 30000-, 40000-, 50000-; B = 500): c 0.952-0.960, phi_lin
+    0.948-0.959, sigma_c 0.944-0.960, ffc 0.940-0.956, sigma_1 0.927-0.941 (pooled 0.935); the
+    percentile bootstrap it replaced gave c 0.901, sigma_1 0.873 on seeds 0-999 and c 0.883,
+    sigma_1 0.895 on this test's seeds. So c, phi_lin, sigma_c and ffc must lie within 3
+    binomial standard deviations (2.7 points at 600 draws) of 0.95, and sigma_1 within 3 of
+    its documented 0.935 (docs/homogenize.md, "Bootstrap intervals"): the bands [0.923, 0.977]
+    for c and [0.905, 0.965] for sigma_1 reject the percentile's values."""
+    draws = 600
+    cov = bootstrap_coverage(windows=5, draws=draws, first_seed=10_000)
+    for name in ("cohesion", "phi_lin", "sigma_c", "ffc"):
+        assert _within(cov[name], 0.95, draws), cov
+    assert _within(cov["sigma_1"], 0.935, draws), cov
+
+
+@pytest.mark.slow
+def test_bootstrap_intervals_cover_the_truth_with_preshear_replicates():
+    """As above with 10 samples per point and the preshear tau resampled too, 800 data sets
+    (seeds 20000-20799), B = 500. Measured on three other sets of 1000 (seeds 0-999 with
+    B = 2000, 30000-, 40000- with B = 500): c 0.940-0.959, phi_lin 0.933-0.960, sigma_c
+    0.944-0.957, ffc 0.943-0.962, sigma_1 0.929-0.938 (pooled 0.934); percentile on this test's
+    seeds: c 0.915, sigma_1 0.909. Bands: 3 binomial standard deviations about 0.95, and about
+    0.934 for sigma_1."""
+    draws = 800
+    cov = bootstrap_coverage(windows=10, draws=draws, preshear_replicates=True, first_seed=20_000)
+    for name in ("cohesion", "phi_lin", "sigma_c", "ffc"):
+        assert _within(cov[name], 0.95, draws), cov
+    assert _within(cov["sigma_1"], 0.934, draws), cov
+
+
+def _ols(sig, tau):
+    """Textbook OLS: intercept, slope, their covariance and the t factor (n - 2 dof)."""
+    X = np.c_[np.ones_like(sig), sig]
+    beta, rss, *_ = np.linalg.lstsq(X, tau, rcond=None)
+    cov = rss[0] / (sig.size - 2) * np.linalg.inv(X.T @ X)
+    return beta[0], beta[1], cov, stats.t.ppf(0.975, sig.size - 2)
+
+
+def _sigma_1(c, b, P):
+    """sigma_1 = s + r of the circle through P tangent to tau = c + b sigma: the smaller root s of
+    the tangency quadratic (docs/physics.md section 9), with numpy.roots."""
+    p = math.atan(b)
+    s = np.sort(np.roots([math.cos(p) ** 2, -2 * (P[0] + c * math.sin(p) * math.cos(p)),
+                          P[0] ** 2 + P[1] ** 2 - c**2 * math.cos(p) ** 2]).real)[0]
+    return s + s * math.sin(p) + c * math.cos(p)
+
+
+def test_cohesionless_locus_within_scatter_is_a_result():
+    """A cohesionless locus (c = 0, phi = 30 deg) measured with scatter fits c = -45 Pa, its t
+    interval reaching well past 0: a result, reported with its sign. sigma_c = 0 (no circle
+    through the origin in compression), ffc = inf, "free flowing", status "cohesionless";
+    sigma_c's interval is [0, max(0, upper end of the delta-method interval of the signed
+    2 c (b + sqrt(1 + b^2)))], ffc's is [1 / (upper end of g = sigma_c* / sigma_1), inf]. The
+    reference intervals are recomputed here with textbook OLS, analytic gradients for sigma_c*
+    and numpy.roots for sigma_1 (central differences of step 1e-4 relative: truncation ~1e-8,
+    so 1e-6 relative)."""
+    b0 = math.tan(math.radians(30.0))
+    sig = np.array([1000.0, 2000.0, 3000.0, 4000.0])
+    tau = b0 * sig + np.array([-50.0, 20.0, 30.0, 10.0])
+    P = (5000.0, b0 * 5000.0 - 500.0)
+    loc = evaluate(P, list(zip(sig, tau)))
+    c, b, cov, t = _ols(sig, tau)
+    assert c < 0 and loc.cohesion == pytest.approx(c, rel=1e-10)
+    lo, hi = c - t * math.sqrt(cov[0, 0]), c + t * math.sqrt(cov[0, 0])
+    assert lo < 0 < hi and loc.cohesion_interval == pytest.approx((lo, hi), rel=1e-9)
+    assert loc.sigma_c == 0.0 and loc.ffc == math.inf and loc.flowability == "free flowing"
+    assert loc.cohesion_status == "cohesionless"
+    assert loc.tensile_strength == pytest.approx(c / b, rel=1e-10) and loc.tensile_strength < 0
+    assert loc.sigma_1 == pytest.approx(_sigma_1(c, b, P), rel=1e-10)
+    k = b + math.sqrt(1 + b * b)
+    grad = np.array([2 * k, 2 * c * (1 + b / math.sqrt(1 + b * b))])
+    sc_hi = 2 * c * k + t * math.sqrt(grad @ cov @ grad)
+    assert loc.sigma_c_interval == pytest.approx((0.0, max(0.0, sc_hi)), rel=1e-6)
+
+    def g(cc, bb):
+        return 2 * cc * (bb + math.sqrt(1 + bb * bb)) / _sigma_1(cc, bb, P)
+
+    hc, hb = 1e-4 * abs(c), 1e-4 * b
+    grad_g = np.array([(g(c + hc, b) - g(c - hc, b)) / (2 * hc), (g(c, b + hb) - g(c, b - hb)) / (2 * hb)])
+    g_hi = g(c, b) + t * math.sqrt(grad_g @ cov @ grad_g)
+    assert loc.ffc_interval[1] == math.inf
+    assert loc.ffc_interval[0] == pytest.approx(1 / g_hi, rel=1e-6)
+
+
+def test_weak_cohesion_not_resolved_keeps_its_values():
+    """c = 295 Pa fitted, interval (-136, 726) Pa: sigma_c and ffc are the formulas' values, the
+    status says the cohesion is not resolved, sigma_c's interval starts at 0 and ffc's ends at
+    inf."""
+    b = math.tan(math.radians(30.0))
+    sig = np.array([1000.0, 2000.0, 3000.0, 4000.0])
+    tau = 300.0 + b * sig + np.array([60.0, -80.0, -30.0, 50.0])
+    loc = evaluate((5000.0, 300.0 + b * 5000.0 - 500.0), list(zip(sig, tau)))
+    assert loc.cohesion > 0 and loc.cohesion_interval[0] < 0
+    assert loc.cohesion_status == "cohesion not resolved"
+    p = math.radians(loc.phi_lin)
+    assert loc.sigma_c == pytest.approx(2 * loc.cohesion * math.tan(math.pi / 4 + p / 2), rel=1e-12)
+    assert loc.ffc == pytest.approx(loc.sigma_1 / loc.sigma_c, rel=1e-12)
+    assert loc.sigma_c_interval[0] == 0.0 < loc.sigma_c < loc.sigma_c_interval[1]
+    assert loc.ffc_interval[0] < loc.ffc < loc.ffc_interval[1] == math.inf
+
+
+def test_cohesive_locus_status_and_finite_intervals():
+    r, P, pts = known_locus(1000.0, 30.0, 8000.0, 60.0, sigmas=(0.2, 0.4, 0.6, 0.8, 0.9))
+    noisy = [(s, t + x) for (s, t), x in zip(pts, (20.0, -30.0, 10.0, 25.0, -15.0))]
+    loc = evaluate(P, noisy)
+    assert loc.cohesion_interval[0] > 0 and loc.cohesion_status == "cohesive"
+    assert 0 < loc.sigma_c_interval[0] < loc.sigma_c < loc.sigma_c_interval[1]
+    assert 0 < loc.ffc_interval[0] < loc.ffc < loc.ffc_interval[1] < math.inf
+
+
+def test_negative_cohesion_beyond_scatter_is_rejected():
+    """c = -400 Pa with 5 Pa scatter: the t interval (-444, -357) Pa lies below 0, so the points
+    are not on a linear locus with tau >= 0: ValueError, as for c < 0 from two points (no
+    interval, in the table of invalid inputs)."""
+    b = math.tan(math.radians(30.0))
+    sig = np.array([1000.0, 2000.0, 3000.0, 4000.0])
+    tau = -400.0 + b * sig + np.array([6.0, -8.0, -3.0, 5.0])
+    with pytest.raises(ValueError, match=r"cohesion c = -400.*interval.*below 0 beyond its scatter"):
+        evaluate((5000.0, b * 5000.0 - 900.0), list(zip(sig, tau)))
+
+
+def test_bootstrap_of_a_cohesionless_locus_keeps_negative_resamples():
+    """Replicates about a cohesionless locus: about half the resamples have c < 0; they are
+    valid (none dropped), the interval of c straddles 0, sigma_c's starts at 0, ffc's ends at
+    inf, and the result survives a JSON round trip (ffc = inf written as Infinity)."""
+    b = math.tan(math.radians(30.0))
+    sig = np.array([1000.0, 2000.0, 3000.0, 4000.0])
+    rng = np.random.default_rng(4)
+    samples = [b * s + 200.0 * rng.standard_normal(12) for s in sig]
+    means = [float(x.mean()) for x in samples]
+    loc = evaluate((5000.0, b * 5000.0 - 500.0), list(zip(sig, means)), replicates=samples,
+                   n_bootstrap=1000, seed=1)
+    assert loc.cohesion_interval[0] < 0 < loc.cohesion_interval[1]
+    assert loc.sigma_c_interval[0] == 0.0 and loc.ffc_interval[1] == math.inf
+    assert " 0 resamples without a valid steady-state circle" in loc.interval_method
+    assert loc.cohesion_status in ("cohesionless", "cohesion not resolved")
+    assert YieldLocus.from_dict(json.loads(json.dumps(loc.to_dict()))) == loc
 
 
 def test_circle_reaching_into_tension_leaves_phi_e_undefined():

@@ -209,15 +209,33 @@ def test_force_curve_extracts_stiffnesses_and_pull_off():
     assert result.pull_off == pytest.approx(expected, abs=3e-9)
 
 
-def test_piezo_curve_converts_deflection_exactly():
+@pytest.mark.parametrize("k_cant", [100.0, 5.0], ids=["stiff_cantilever", "soft_cantilever"])
+def test_piezo_curve_converts_deflection_exactly(k_cant):
+    """Noise free, the lines fitted against the piezo position z have slopes k k_cant /
+    (k + k_cant) (contact and cantilever in series): converted back, k1 and k2 are exact. A
+    cantilever stiffer than kc follows the adhesive branch (kc and the pull-off exact); a softer
+    one snaps off the end of the unloading line (kc not sampled, NaN), and the pull-off is
+    the unloading line in the middle of the sampling step of the jump: within half a step
+    times its slope of the closed form. overlaps() puts delta = 0 within half a step of the
+    snap-in (the midpoint of the step in which it happened)."""
     soft = LudingParameters(k1=10.0, k2=20.0, kc=40.0, f0=5e-9)
-    curve = synthetic_force_curve(soft, 2e-7, cantilever_stiffness=5.0)
+    curve = synthetic_force_curve(soft, 2e-7, cantilever_stiffness=k_cant)
     result = analyse_force_curve(curve)
-    # noise free: only the first sampled contact point's overlap (one step) shifts the origin
     assert result.k1 == pytest.approx(10.0, rel=1e-9, abs=0)
     assert result.k2 == pytest.approx(20.0, rel=1e-9, abs=0)
-    assert result.kc == pytest.approx(40.0, rel=1e-9, abs=0)
-    assert result.pull_off == pytest.approx(float(pull_off_force(soft, 2e-7)), rel=1e-9, abs=0)
+    assert result.preload == pytest.approx(2e-7, rel=1e-9, abs=0)
+    expected = float(pull_off_force(soft, 2e-7))
+    step = curve.retract_position[0] - curve.retract_position[1]
+    if k_cant > soft.kc:
+        assert not result.snap_off
+        assert result.kc == pytest.approx(40.0, rel=1e-9, abs=0)
+        assert result.pull_off == pytest.approx(expected, rel=1e-9, abs=0)
+    else:
+        assert result.snap_off and math.isnan(result.kc)
+        assert abs(result.pull_off - expected) <= 0.5 * step * 20.0 * k_cant / (20.0 + k_cant)
+    approach, _ = curve.overlaps()
+    true_approach = curve.approach_position - curve.approach_force / k_cant
+    assert np.max(np.abs(approach - true_approach)) <= 0.5 * step
     with pytest.raises(ParameterError, match="cantilever_stiffness"):
         ForceCurve(curve.approach_position, curve.approach_force, curve.retract_position,
                    curve.retract_force, cantilever_stiffness=-1.0)
@@ -230,5 +248,7 @@ def test_curve_set_gives_f0_and_kc():
     assert result.k1 == pytest.approx(TRUTH.k1, rel=0.01, abs=0)
     assert result.k2 == pytest.approx(TRUTH.k2, rel=0.01, abs=0)
     fit = result.pull_off_fit
-    assert covered(fit.kc_interval, TRUTH.kc) and covered(fit.f0_interval, TRUTH.f0)
-    assert fit.kc == pytest.approx(TRUTH.kc, rel=0.2, abs=0)
+    assert covered(result.kc_interval, TRUTH.kc) and covered(fit.f0_interval, TRUTH.f0)
+    assert result.kc == fit.kc == pytest.approx(TRUTH.kc, rel=0.2, abs=0)
+    # the preloads come from the loading lines, with their uncertainty passed to the fit
+    np.testing.assert_allclose(fit.data.preload_sigma, [r.preload_sigma for r in result.curves])

@@ -161,14 +161,15 @@ def test_kernel_contact_is_built_once_and_keeps_stiffness_scale():
 
 
 def test_state_servo_uses_the_scene_collision_time():
+    from micro.dem.layout import ServoColumn
     from micro.dem.state import State
     scene = _scene(table1_preset("cohesive_kc8e8").scaled(1e-3),
                    walls=(Wall((0.0, 1.0), 1e-6, servo=Servo(3e3)),))
     state = State(scene)
     t_c = scene.collision_time
     d = scene.particles.mean_diameter
-    assert state.wall_servo[0, 3] == 1e-3 * d / t_c                      # v_max
-    assert state.wall_servo[0, 2] == scene.dt / (10.0 * t_c)             # dt / tau
+    assert state.servo_max_speed[0] == 1e-3 * d / t_c
+    assert state.wall_servo[0, ServoColumn.ALPHA] == scene.dt / (10.0 * t_c)   # dt / tau
 
 
 def test_jenike_lid_speed_uses_the_scene_collision_time():
@@ -205,7 +206,8 @@ class _Fit:
 
 
 def test_studies_use_the_groups():
-    from studies import afm_fit, calibration
+    from studies import afm_fit
+    from studies.calibration import physics as calibration
     from studies.pipeline import uncertainty
     # the pipeline's typical force is the mean force per contact at the nominal packing
     assert uncertainty.typical_contact_force(3e3, 3e-6, 3e-6) == groups.mean_contact_force(

@@ -10,14 +10,16 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from studies import accuracy_cost, effect_cost
+from studies import effect_cost
+from studies.accuracy_cost.cli import main as accuracy_cost_main
+from studies.accuracy_cost.sweeps import BASE_QUICK, run_cost, run_specs
 from studies.runner import Runner
 
 pytestmark = pytest.mark.slow
 
 
 def test_accuracy_cost_quick(tmp_path, capsys):
-    result = accuracy_cost.main(["--quick", "--out", str(tmp_path)])
+    result = accuracy_cost_main(["--quick", "--out", str(tmp_path)])
     json.loads(capsys.readouterr().out.strip().splitlines()[-1])   # the headline
     saved = json.loads((tmp_path / "accuracy_cost.json").read_text())
     assert saved["mode"] == "quick" and set(saved["sweeps"]) == set(result["sweeps"])
@@ -61,7 +63,7 @@ def test_accuracy_cost_quick(tmp_path, capsys):
 
 
 def _tiny_sweep():
-    base = dict(accuracy_cost.BASE_QUICK, particles=32, transient=0.05, window=0.12, blocks=4,
+    base = dict(BASE_QUICK, particles=32, transient=0.05, window=0.12, blocks=4,
                 samples_per_block=5)
     return [dict(base, steps_per_contact=20), dict(base, steps_per_contact=50, cohesion=True)]
 
@@ -76,13 +78,13 @@ def _numbers(result):
 
 def test_dask_executor_matches_process_pool():
     distributed = pytest.importorskip("distributed")
-    specs = accuracy_cost.run_specs(_tiny_sweep())
+    specs = run_specs(_tiny_sweep())
     with ProcessPoolExecutor(max_workers=2) as pool:
-        local = Runner(executor=pool).map(specs, cost=accuracy_cost.run_cost)
+        local = Runner(executor=pool).map(specs, cost=run_cost)
     with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
-        remote = Runner(executor=client.get_executor()).map(specs, cost=accuracy_cost.run_cost)
+        remote = Runner(executor=client.get_executor()).map(specs, cost=run_cost)
     for a, b in zip(local, remote):
         assert a["params"] == b["params"]
         np.testing.assert_allclose(_numbers(b), _numbers(a), rtol=1e-12, atol=0.0)

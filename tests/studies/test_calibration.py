@@ -11,7 +11,13 @@ from scipy import stats
 
 from micro.contact import LudingParameters, pull_off_force
 from micro.validation import ParameterError
-from studies import calibration as cal
+from studies.calibration.analysis import line_locus
+from studies.calibration.cli import main as calibration_main
+from studies.calibration.physics import (COHESION_INTERCEPT, COHESION_SLOPE, K1, K2,
+                                         degenerate_line, f_min_of, prior_jacobian, start_point,
+                                         typical_contact_force)
+from studies.calibration.search import (BOUNDS, Observation, Problem, distance, misses, search,
+                                        surrogate_solution)
 
 T95 = stats.t.ppf(0.975, 2)          # the locus' t quantile: four shear points, 2 dof
 TARGET = (3090.0, 26.0)              # the TiO2 locus: cohesion [Pa], phi_lin [deg]
@@ -36,7 +42,7 @@ def noisy(seed, se=(40.0, 0.5)):
         calls.append(x)
         y = truth(x) + rng.normal(0.0, se)
         half = T95 * np.asarray(se)
-        return cal.Observation(tuple(x), tuple(y), tuple(y - half), tuple(y + half), tuple(se))
+        return Observation(tuple(x), tuple(y), tuple(y - half), tuple(y + half), tuple(se))
     return response, calls
 
 
@@ -55,15 +61,15 @@ def known_solution():
 def test_search_recovers_known_parameters_within_the_scatter_and_budget(seed):
     x_true, jac = known_solution()
     se = np.array([40.0, 0.5])
-    problem = cal.Problem(target=TARGET, prior_jacobian=cal.prior_jacobian(8e8))
+    problem = Problem(target=TARGET, prior_jacobian=prior_jacobian(8e8))
     response, calls = noisy(seed, tuple(se))
     budget = 6
-    result = cal.search(response, cal.start_point(TARGET[0], 8e8, 0.5), problem, budget,
-                        progress=lambda line: None)
+    result = search(response, start_point(TARGET[0], 8e8, 0.5), problem, budget,
+                    progress=lambda line: None)
     assert result.stop == "converged" and len(calls) == len(result.history) <= budget
     best = result.history[result.best]
     # stated tolerance: the best locus holds the target inside its 95 % intervals ...
-    assert cal.distance(best, TARGET) <= problem.tolerance
+    assert distance(best, TARGET) <= problem.tolerance
     # ... so the noise-free response there is within two interval half-widths (the interval
     # plus at most one more half-width of noise) ...
     half = T95 * se
@@ -78,23 +84,23 @@ def test_search_recovers_known_parameters_within_the_scatter_and_budget(seed):
     if len(result.history) > 2:
         assert abs(result.surrogate.jacobian[1][1] - 26.0) < abs(15.0 - 26.0)
     # its own estimate of the target's parameters lies within the same bound
-    estimate, predicted = cal.surrogate_solution(result.history, problem)
+    estimate, predicted = surrogate_solution(result.history, problem)
     assert np.all(np.abs(np.asarray(estimate) - x_true) <= bound)
     assert np.allclose(predicted, TARGET, atol=1e-6) or result.surrogate.used == 1
 
 
 def test_search_without_noise_converges_tightly():
     x_true, _ = known_solution()
-    problem = cal.Problem(target=TARGET, prior_jacobian=cal.prior_jacobian(8e8),
-                          tolerance=0.1)
+    problem = Problem(target=TARGET, prior_jacobian=prior_jacobian(8e8),
+                      tolerance=0.1)
     se = (10.0, 0.1)
 
     def exact(x):
         y = truth(x)
-        return cal.Observation(tuple(x), tuple(y), tuple(y - T95 * np.array(se)),
-                               tuple(y + T95 * np.array(se)), se)
-    result = cal.search(exact, cal.start_point(TARGET[0], 8e8, 0.5), problem, 10,
-                        progress=lambda line: None)
+        return Observation(tuple(x), tuple(y), tuple(y - T95 * np.array(se)),
+                           tuple(y + T95 * np.array(se)), se)
+    result = search(exact, start_point(TARGET[0], 8e8, 0.5), problem, 10,
+                    progress=lambda line: None)
     assert result.stop == "converged" and len(result.history) <= 10
     best = np.asarray(result.history[result.best].x)
     # 0.1 intervals of (25 Pa, 0.25 deg): within about 1 nN and 0.01 of the known parameters
@@ -103,13 +109,13 @@ def test_search_without_noise_converges_tightly():
 
 def test_unreachable_target_stops_at_the_bound_with_the_closest_locus():
     # phi_lin = 60 deg needs mu = 2.1 > 1.5 on this response: out of reach
-    problem = cal.Problem(target=(3090.0, 60.0), prior_jacobian=cal.prior_jacobian(8e8))
+    problem = Problem(target=(3090.0, 60.0), prior_jacobian=prior_jacobian(8e8))
     response, calls = noisy(0)
-    result = cal.search(response, cal.start_point(3090.0, 8e8, 0.5), problem, 8,
-                        progress=lambda line: None)
+    result = search(response, start_point(3090.0, 8e8, 0.5), problem, 8,
+                    progress=lambda line: None)
     assert result.stop in ("stalled", "budget") and len(calls) <= 8
     assert "mu" in result.at_bound
-    distances = [cal.distance(o, problem.target) for o in result.history]
+    distances = [distance(o, problem.target) for o in result.history]
     assert distances[result.best] == min(distances) < distances[0]
     assert result.history[result.best].x[1] > 1.3
 
@@ -120,43 +126,43 @@ def test_failed_evaluations_shrink_the_step_and_count_against_the_budget():
 
     def flaky(x):
         seen.append(x)
-        return cal.Observation(tuple(x)) if len(seen) == 2 else response(x)
-    problem = cal.Problem(target=TARGET, prior_jacobian=cal.prior_jacobian(8e8))
-    result = cal.search(flaky, cal.start_point(TARGET[0], 8e8, 0.5), problem, 6,
-                        progress=lambda line: None)
+        return Observation(tuple(x)) if len(seen) == 2 else response(x)
+    problem = Problem(target=TARGET, prior_jacobian=prior_jacobian(8e8))
+    result = search(flaky, start_point(TARGET[0], 8e8, 0.5), problem, 6,
+                    progress=lambda line: None)
     assert not result.history[1].ok and len(result.history) <= 6
     assert result.history[result.best].ok
     # the step after the failure starts again from the only successful locus, the first,
     # with half the trust radius in mu (0.15 instead of 0.3)
     assert 0 < abs(result.history[2].x[1] - result.history[0].x[1]) <= 0.15 + 1e-12
-    everything_failed = cal.search(lambda x: cal.Observation(tuple(x)), (5e-8, 0.5), problem,
-                                   4, progress=lambda line: None)
+    everything_failed = search(lambda x: Observation(tuple(x)), (5e-8, 0.5), problem,
+                               4, progress=lambda line: None)
     assert everything_failed.stop == "failed" and len(everything_failed.history) == 1
 
 
 def test_distance_is_in_units_of_the_interval_on_the_targets_side():
-    observation = cal.Observation((0.0, 0.5), y=(2000.0, 30.0), low=(1000.0, 20.0),
-                                  high=(4000.0, 35.0), se=(1.0, 1.0))
-    z_c, z_phi = cal.misses(observation, TARGET)
+    observation = Observation((0.0, 0.5), y=(2000.0, 30.0), low=(1000.0, 20.0),
+                              high=(4000.0, 35.0), se=(1.0, 1.0))
+    z_c, z_phi = misses(observation, TARGET)
     assert z_c == pytest.approx((2000 - 3090) / 2000) and z_phi == pytest.approx(4 / 10)
-    assert cal.distance(observation, TARGET) == pytest.approx(1090 / 2000)
-    assert cal.distance(cal.Observation((0.0, 0.5)), TARGET) == math.inf
+    assert distance(observation, TARGET) == pytest.approx(1090 / 2000)
+    assert distance(Observation((0.0, 0.5)), TARGET) == math.inf
     with pytest.raises(ParameterError):
-        cal.search(lambda x: observation, (0.0, 0.5), cal.Problem(TARGET, ((1, 0), (0, 1))), 0)
+        search(lambda x: observation, (0.0, 0.5), Problem(TARGET, ((1, 0), (0, 1))), 0)
 
 
 def test_degenerate_line_keeps_the_pull_off_at_the_contact_force():
-    force = cal.typical_contact_force()
-    f_min = cal.f_min_of(60e-9, 8e8, force)
-    law = LudingParameters(k1=cal.K1, k2=cal.K2, kc=8e8, f0=60e-9)
+    force = typical_contact_force()
+    f_min = f_min_of(60e-9, 8e8, force)
+    law = LudingParameters(k1=K1, k2=K2, kc=8e8, f0=60e-9)
     assert f_min == pytest.approx(float(pull_off_force(law, force)), rel=1e-9)
-    for row in cal.degenerate_line(f_min, force, np.geomspace(1e7, 1e10, 7)):
+    for row in degenerate_line(f_min, force, np.geomspace(1e7, 1e10, 7)):
         if row["f0"] >= 0:
-            other = LudingParameters(k1=cal.K1, k2=cal.K2, kc=row["kc"], f0=row["f0"])
+            other = LudingParameters(k1=K1, k2=K2, kc=row["kc"], f0=row["f0"])
             assert float(pull_off_force(other, force)) == pytest.approx(f_min, rel=1e-9)
     # the start point inverts the linear cohesion law at the nominal force
-    f0, mu = cal.start_point(TARGET[0], 8e8, 0.5)
-    assert cal.COHESION_INTERCEPT + cal.COHESION_SLOPE * cal.f_min_of(f0, 8e8, force) \
+    f0, mu = start_point(TARGET[0], 8e8, 0.5)
+    assert COHESION_INTERCEPT + COHESION_SLOPE * f_min_of(f0, 8e8, force) \
         == pytest.approx(TARGET[0]) and mu == 0.5
 
 
@@ -164,7 +170,7 @@ def test_line_locus_matches_the_yield_locus_evaluation():
     from homogenize.yield_locus import evaluate
     sigma = np.array([600.0, 1200.0, 1800.0, 2400.0])
     tau = np.array([1500.0, 1790.0, 2150.0, 2380.0])
-    line = cal.line_locus(sigma, tau)
+    line = line_locus(sigma, tau)
     locus = evaluate((3000.0, 2700.0), list(zip(sigma, tau)), above_tolerance=np.inf)
     assert line["cohesion"] == pytest.approx(locus.cohesion)
     assert line["phi_lin"] == pytest.approx(locus.phi_lin)
@@ -177,7 +183,7 @@ def test_quick_calibration_cli_writes_every_file_and_resumes(tmp_path, capsys):
     # search going for the whole budget of three loci
     argv = ["--quick", "--out", str(tmp_path), "--budget", "3", "--tolerance", "0.05",
             "--workers", "2"]
-    payload = cal.main(argv)
+    payload = calibration_main(argv)
     headline = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     saved = json.loads((tmp_path / "calibration.json").read_text())
     rows = saved["evaluations"]
@@ -192,15 +198,15 @@ def test_quick_calibration_cli_writes_every_file_and_resumes(tmp_path, capsys):
     assert saved["best"]["distance"] == min(distances) <= distances[0]
     assert saved["stop"] in ("converged", "budget", "stalled")
     estimate = saved["surrogate"]["solution"]
-    assert 0.0 <= estimate["f0"] <= cal.BOUNDS[0][1] and \
-        cal.BOUNDS[1][0] <= estimate["mu"] <= cal.BOUNDS[1][1]
+    assert 0.0 <= estimate["f0"] <= BOUNDS[0][1] and \
+        BOUNDS[1][0] <= estimate["mu"] <= BOUNDS[1][1]
     assert saved["computed"] == len(rows) and saved["reused"] == 0
     assert (tmp_path / "calibration.md").read_text().count("\n| ") >= len(rows) + 2
     assert json.loads((tmp_path / "calibration_locus.json").read_text())["cohesion"] \
         == pytest.approx(saved["best"]["cohesion"])
     assert matplotlib.image.imread(tmp_path / "calibration.png").shape[1] > 1000
     # a rerun takes every locus from runs/ and repeats the same path
-    again = cal.main(argv)
+    again = calibration_main(argv)
     assert again["computed"] == 0 and again["reused"] == len(rows)
     assert [(r["f0"], r["mu"], r["cohesion"]) for r in again["evaluations"]] == \
         [(r["f0"], r["mu"], r["cohesion"]) for r in payload["evaluations"]]

@@ -150,8 +150,16 @@ def _files(tmp_path: Path) -> None:
         {"cohesion": 10.0, "phi_lin": 25.0, "shear_points": [[100.0, 60.0]]}))
 
 
-def _call(module_name: str, argv: list, tmp_path: Path, capsys):
+def _main_module(module_name: str):
+    """The module that holds the ``main`` of ``python -m module_name``: the module itself, or
+    the ``cli`` module of a package (``studies.calibration`` -> ``studies.calibration.cli``, which
+    its ``__main__`` runs)."""
     module = importlib.import_module(module_name)
+    return importlib.import_module(f"{module_name}.cli") if hasattr(module, "__path__") else module
+
+
+def _call(module_name: str, argv: list, tmp_path: Path, capsys):
+    module = _main_module(module_name)
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
     if COMMANDS[module_name] and "--out" not in argv:
         argv += ["--out", str(tmp_path / "out")]
@@ -187,7 +195,7 @@ def test_out_under_a_regular_file(tmp_path, capsys, module_name):
 
 @pytest.mark.parametrize("module_name", sorted(COMMANDS))
 def test_help_names_the_command_and_the_defaults(capsys, module_name):
-    module = importlib.import_module(module_name)
+    module = _main_module(module_name)
     assert run(module.main, f"python -m {module_name}", ["--help"]) == 0
     text = capsys.readouterr().out
     assert f"usage: python -m {module_name} " in text and "--debug" in text
@@ -204,8 +212,8 @@ def test_psi_above_phi_from_macro_names_the_option():
     assert info.value.name == "--psi" and "0 <= psi <= phi" in str(info.value)
 
 
-@pytest.mark.parametrize("module_name, area_fraction", [("studies.effect_cost", 0.82),
-                                                        ("studies.shear_porosity", 0.74)])
+@pytest.mark.parametrize("module_name, area_fraction", [
+    ("studies.effect_cost", 0.82), ("micro.scenes.jenike_preparation", 0.74)])
 def test_particle_minimum_is_the_jenike_cells(module_name, area_fraction):
     from micro.contact import table1_preset
     from micro.scenes.jenike import jenike_cell
@@ -230,6 +238,13 @@ def _process(argv, tmp_path):
      "python -m studies.macro_check: error: argument --phi: 95 is not allowed"),
     (["micro.bench", "--particles", "0"],
      "python -m micro.bench: error: argument --particles: 0 is not allowed"),
+    # the studies that are packages run through their __main__
+    (["studies.shear_porosity", "--travel", "-1", "--out", "out"],
+     "python -m studies.shear_porosity: error: argument --travel: -1 is not allowed"),
+    (["studies.accuracy_cost", "--only", "typo", "--out", "out"],
+     "python -m studies.accuracy_cost: error: argument --only: 'typo' is not allowed"),
+    (["studies.calibration", "--budget", "0", "--out", "out"],
+     "python -m studies.calibration: error: argument --budget: 0 is not allowed"),
 ])
 def test_a_real_process_exits_2_with_one_line(tmp_path, argv, text):
     process = _process(argv, tmp_path)

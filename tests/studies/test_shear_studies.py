@@ -15,13 +15,16 @@ import numpy as np
 import pytest
 
 from micro.cli import run
-from studies import shear_band, shear_porosity
+from studies import shear_band
+from studies.shear_porosity.analysis import BEHAVIOURS, behaviour
+from studies.shear_porosity.cli import main as shear_porosity_main
+from studies.shear_porosity.preparation import SIGMA, TARGETS
 
 
 @pytest.fixture(scope="module")
 def porosity_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("shear_porosity")
-    return out, shear_porosity.main(["--quick", "--out", str(out)])
+    return out, shear_porosity_main(["--quick", "--out", str(out)])
 
 
 @pytest.fixture(scope="module")
@@ -33,19 +36,19 @@ def band_run(tmp_path_factory):
 def test_porosity_files_open(porosity_run):
     out, rows = porosity_run
     saved = json.loads((out / "shear_porosity.json").read_text())
-    assert len(saved["rows"]) == len(shear_porosity.TARGETS) == 3
+    assert len(saved["rows"]) == len(TARGETS) == 3
     assert saved["rows"][0]["scaling"]["kappa_s"] == pytest.approx(1e3)
     for name in ("tau", "volume", "network"):
         path = out / f"shear_porosity_{name}.png"
         assert path.stat().st_size > 30_000
         assert matplotlib.image.imread(path).shape[0] > 400
     with h5py.File(out / "shear_porosity.h5") as handle:
-        for target in shear_porosity.TARGETS:
+        for target in TARGETS:
             group = handle[f"cohesive_kc8e8/eps_{target:.2f}"]
             n = group["tau"].shape[0]
             assert n > 50 and group["volumetric_strain"].shape == (n,)
             assert group["sigma_split"].shape == (n,)
-            assert group.attrs["behaviour"] in shear_porosity.BEHAVIOURS
+            assert group.attrs["behaviour"] in BEHAVIOURS
     mesh = meshio.read(out / "shear_porosity_cohesive_kc8e8_eps0.18_particles.vtu")
     assert mesh.points.shape[0] == 250 and "velocity" in mesh.point_data
     contacts = meshio.read(out / "shear_porosity_cohesive_kc8e8_eps0.18_contacts.vtu")
@@ -65,7 +68,7 @@ def test_porosities_as_prepared(porosity_run):
             assert row["target_met"]
         else:
             assert row["target_met"] or row["mu_prep"] == 0.0
-        assert abs(c["sigma_lid"] / shear_porosity.SIGMA - 1.0) < 0.02
+        assert abs(c["sigma_lid"] / SIGMA - 1.0) < 0.02
         assert 0.4 < c["gap_over_height"] < 0.6
 
 
@@ -73,7 +76,7 @@ def test_shear_is_physical(porosity_run):
     _, rows = porosity_run
     for row in rows:
         end = row["end"]
-        assert row["behaviour"] in shear_porosity.BEHAVIOURS
+        assert row["behaviour"] in BEHAVIOURS
         assert row["escaped"] == 0
         assert all(np.isfinite(value) for value in end.values())
         assert 0.1 < end["tau_over_sigma_lid"] < 3.0        # measured 1.22-1.59
@@ -100,11 +103,11 @@ def test_behaviour_rules():
     d = 1.0
     u = np.linspace(0.01, 4.0, 400)
     peak = 1.0 + 0.6 * np.exp(-((u - 0.8) / 0.3) ** 2)
-    assert shear_porosity.behaviour(u, peak, 0.03 * u / 4, d)["name"] == \
+    assert behaviour(u, peak, 0.03 * u / 4, d)["name"] == \
         "peak then softening with dilatancy"
-    assert shear_porosity.behaviour(u, np.ones_like(u), 0.0 * u, d)["name"] == \
+    assert behaviour(u, np.ones_like(u), 0.0 * u, d)["name"] == \
         "steady flow at constant volume"
-    assert shear_porosity.behaviour(u, 1.0 + 0.2 * u, -0.02 * u / 4, d)["name"] == \
+    assert behaviour(u, 1.0 + 0.2 * u, -0.02 * u / 4, d)["name"] == \
         "hardening with compaction"
 
 
@@ -141,7 +144,7 @@ def test_band_files_and_numbers(band_run):
 ])
 def test_bad_porosity_options(tmp_path, capsys, argv, name):
     # checked while parsing: status 2, one line naming the option, nothing written
-    status = run(shear_porosity.main, "python -m studies.shear_porosity",
+    status = run(shear_porosity_main, "python -m studies.shear_porosity",
                  argv + ["--quick", "--out", str(tmp_path / "out")])
     error = capsys.readouterr().err.strip()
     assert status == 2 and len(error.splitlines()) == 1 and f"argument {name}:" in error

@@ -91,10 +91,10 @@ def test_effect_off_leaves_no_state_arrays():
                  "wall_rolling_spring"):
         assert getattr(s, name) is None, name
     assert engine._tbuf is None
-    off = [Law.KC, Law.F0, Law.ZETA_N, Law.K_T, Law.MU_S, Law.MU_D, Law.ZETA_T, Law.K_R,
+    off = [Law.NORMAL_2, Law.F0, Law.ZETA_N, Law.K_T, Law.MU_S, Law.MU_D, Law.ZETA_T, Law.K_R,
            Law.MU_R, Law.ZETA_R]
-    assert np.all(s.law[off] == 0.0)        # no adhesion, damping, friction or rolling
-    assert s.law[Law.K2] == s.law[Law.K1]   # plasticity off: k2 = k1
+    assert np.all(s.law[off] == 0.0)        # no adhesion (kc, f0), damping, friction, rolling
+    assert s.law[Law.NORMAL_1] == s.law[Law.NORMAL_0]   # plasticity off: Luding's k2 = k1
     on = _run(ALL_ON, BASE, (0.0, -9.81), steps=10).state
     for name in ("delta_max", "spring", "rolling_spring", "omega", "torque", "angle"):
         assert getattr(on, name) is not None, name

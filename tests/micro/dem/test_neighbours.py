@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 from dem_helpers import sheared_packing
 from micro.dem.engine import Engine
 from micro.dem.scene import Effects
-from micro.dem.neighbours import build_pairs_brute, build_pairs_cells, cells_usable, match_keys
+from micro.dem.d2.neighbours import build_pairs_brute, build_pairs_cells, cells_usable, match_keys
 from micro.dem.state import PAIR_HISTORY
 
 

@@ -1,0 +1,227 @@
+"""Study: Jenike-cell shear of packings at three porosities (the original study's Figure 4).
+
+``python -m studies.shear_porosity [--quick] [--out DIR] [--particles N] [--travel T]
+[--inertial I] [--presets NAME ...] [--seed S]`` (options, ranges and exit statuses: ``--help``
+and ``docs/cli.md``)
+
+Three packings, 2D porosity eps = 0.16, 0.18, 0.20, are consolidated in the 2D Jenike cell
+(:mod:`micro.scenes.jenike`) under the lid stress sigma_N = 3 kPa and sheared at that lid stress
+with the Table 1 laws named by ``--presets`` (default "cohesive_kc8e8" and "hooke", i.e.
+Hooke + f0; ``--quick``: "cohesive_kc8e8" only), f0 = 5 nN, mu = 0.5. Stiffnesses are scaled
+to kappa_s = k1 / (sigma L_z) = 1e3 and the drive set by the inertial number I (docs/physics.md
+section 7; the scaling record and the dimensionless groups are written). Defaults: 600 discs (cell about
+42 d wide, 14 d high), I = 1e-3, 4 d of travel; ``--quick``: 250 discs (27 d x 9 d),
+I = 2e-3, 2 d. SI units; the disc thickness L_z is the mean diameter d.
+
+Preparation (the rule of :mod:`micro.scenes.preparation`, moved into the walled cell:
+:mod:`micro.scenes.jenike_preparation`). The cell
+is filled at the area fraction 0.74, below jamming, with overlaps relaxed to below 1e-3 d, and
+consolidated by the lid servo at sigma under a *temporary* law: friction coefficient mu_prep,
+adhesion and plasticity off (elastic k1 loading, no contact history), lid approach speed
+1e-3 d / t_c. mu_prep is searched on the grid MU_GRID (small mu_prep gives dense, large
+mu_prep loose packings) and refined once by linear interpolation between the grid neighbours
+that bracket a target it misses by more than POROSITY_TOLERANCE (both in
+:mod:`studies.shear_porosity.preparation`); the closest trial is taken. Then the real law is
+switched on with a fresh contact history (delta_max = 0, so the first step records the current
+overlap: every contact is virgin-loaded by its consolidation force at 3 kPa) and the packing
+relaxed at sigma. The temporary law does not depend on the preset (all three share k1 = 1e8 N/m
+and k_t = 2/7 k1), so every preset shears the same consolidated packing. Why not fill at the
+target: a fill at eps <= 0.18 (area fraction >= 0.82) is jammed in the walled cell and keeps
+overlaps of about 5e-3 d, which at kappa_s = 1e3 are contact forces of 6-8 times the 3 kPa
+contact force sigma d L_z (median; 28 times at most); the plastic law stores them in delta_max
+and its pull-off force (1 + kappa) f0 + kappa k1 delta_max (kappa = 0.8 for kc = 8e8 N/m) grows
+with them, so such a packing is preconsolidated at about 20 kPa by its own fill. That was behind
+the earlier draft's tau of up to 22 kPa at 3.4 kPa.
+
+Porosity: the target is the interior porosity eps_int = 1 - A_solid / A_window of the window
+2 d inside the bottom, the lid and both side walls (discs counted by centre along x, their
+exact area between the window's lines along y, :func:`homogenize.shear_band.porosity_profile`);
+the disc layers at the walls are looser, so the whole-cell porosity
+eps_cell = 1 - sum(pi r^2) / (W h) (W the cell width, h the lid height) is larger (by
+0.014-0.018 at 600 discs, 0.02-0.03 at 250); both are reported. eps = 0.16 lies below the frictionless random
+packing in the periodic cell (about 0.166); in the walled cell frictionless consolidation gives
+eps_int = 0.163 (600 discs) and 0.153 (250), so the target is met within the tolerance or the
+densest trial is reported.
+
+Shear: the upper ring is driven at v = gamma_dot h_s (``geometry.drive_velocity``) for the
+travel ``--travel``, about a tenth of the cell width (a Jenike cell shears by a few per cent of
+its bore; a travel of a quarter of the width leaves the lower ring's corner under the upper
+ring's rim without normal load, where cohesive discs open voids). Readings
+(:func:`micro.scenes.jenike_shear.split_plane_record`): the cell's tau = F_s / (W L_z) and
+sigma_lid = F_N / (W L_z) (:func:`micro.scenes.jenike.jenike_measurements`), the stresses on
+the split plane tau_split = -sum F_x / (W L_z) and sigma_split = sum F_y / (W L_z) over the
+walls that touch discs above it (upper side walls, lid, lower rim; F the force of the discs on a
+wall), the bottom's normal stress and the volumetric strain from the lid height,
+eps_v = (h - h_0) / h_0 (dilation positive; W is constant, so this is the exact change of the
+cell volume).
+
+Two features of the cell make tau / sigma_lid misleading, hence the split-plane stresses:
+
+* the upper ring's side walls are kinematic in y (in ASTM D6128 the ring floats): the dilating
+  packing slides up along the pushing wall, whose friction and adhesion (wall contacts use the
+  cohesive law) drag it down, so the split plane carries more than the lid stress
+  (kc = 8e8 N/m, 400 discs, over u = 0.5-2.5 d: lid 3.3 kPa, the pushing wall's vertical
+  force 2.4-3.1 kPa x W L_z, bottom 7-8 kPa; 600 discs, last quarter of the travel:
+  sigma_split 3.8-4.9 kPa against 3.1-3.2 kPa on the lid; Hooke + f0: 2.6-3.1 kPa, up to 14 %
+  below the lid, where the lower rim carries part of the upper ring's discs).
+  tau_split / sigma_split is the mobilised friction of the packing itself;
+* F_s includes the upper rim, which drags the lower-ring discs under it (below the split
+  plane); tau_split leaves it out.
+
+The lid servo lags a dilating packing (the lag dF / F* = k_wall tau_servo v_dil / F* grows
+with the dilation rate v_dil); the servo's relaxation time is 1 t_c (on 300 discs at
+I = 1e-3, mean lid stress over 3 d of travel: +26 % with 2 t_c, +12 % with 1 t_c, the smallest
+that :class:`micro.dem.scene.Servo` allows) and the mean sigma_lid over the shear is reported
+against 3 kPa:
++6 to +12 % (kc = 8e8 N/m) and +1 to +8 % (Hooke) at I = 1e-3, +17 to +24 % at the quick
+I = 2e-3.
+
+Behaviour names (stated rules, applied to the mobilised friction tau_split / sigma_split, since
+the normal stress on the plane is not constant; the curve is smoothed by a trailing mean over
+0.5 d of travel; "end" is the last quarter of the travel):
+
+* stress part: "peak then softening" if the smoothed maximum is >= (1 + PEAK_EXCESS) times the
+  mean at the end and lies before the end window; else "hardening" if the end mean is >=
+  (1 + HARDENING_EXCESS) times the mean over the second quarter; else "steady flow";
+* volume part: "with dilatancy" if mean eps_v(end) > +VOLUME_THRESHOLD, "with compaction" if
+  < -VOLUME_THRESHOLD, else "at constant volume".
+
+The shear zone is located from the time-averaged x velocity profile over the last
+``WINDOW_DIAMETERS`` of travel (at most half the travel; erf fit, :mod:`homogenize.shear_band`;
+the full analysis is :mod:`studies.shear_band`) and drawn on the force network; it counts as
+resolved ("band_resolved") if the fitted centre lies inside the cell and h_0.9 is below the
+lid height (else the shear was spread over the whole cell in that window and the erf fit only
+says so).
+
+Findings (default run; numbers in the JSON and the README). The kc = 8e8 N/m law (granular Bond
+number |f_pull| / (sigma d L_z) = 1.1) dilates at every porosity, by 8-14 % of the cell height
+over 4 d, still dilating at the end; in the periodic simple-shear cell the same law dilates
+from eps = 0.18 to 0.32 at shear strain 1 (200 discs, I = 2e-3, still rising), so its
+critical-state porosity at 3 kPa lies near 0.3 or above and the dilation is the law's, not the
+cell's. The dense packings (eps_int = 0.163, 0.176) peak and soften, the loose one (0.200) flows
+steadily; the original's compaction of the loose packing is not reproduced with this law. The
+Hooke law (Bo = 0.19) peaks, dilates by 2-5 % and then flows at nearly constant volume, at
+tau_split / sigma_split = 0.29-0.42 (the kc = 8e8 N/m law: 0.72-0.91, cohesion included; its
+linearised yield locus from the periodic cell, c = 0.95 kPa and phi_lin = 33 deg in
+:mod:`studies.yield_locus`, gives 0.97 at 3 kPa). In cells of 250-600 discs
+tau fluctuates by +-30 % over 0.5 d and one seed is one sample: re-chunking the last 2 d of a
+run (bit-level changes) moved tau at the end by up to 5 %; the names are noise-limited.
+
+Writes ``shear_porosity_tau.png`` (tau, mobilised friction, normal stresses),
+``shear_porosity_volume.png``, ``shear_porosity_network.png`` (the sheared packings of the first
+preset with their contact-force networks and shear zones), ``shear_porosity.h5`` (shear
+records), ``shear_porosity.json`` (results, scaling, dimensionless groups, preparation trials)
+and the sheared packings as VTK (``shear_porosity_<preset>_eps<target>_*.vtu``); the last
+printed line is a JSON headline.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+from micro.cli import integer, real
+from micro.contact.presets import TABLE1
+from micro.dem.vtk import export
+from studies.runner import headline, output_folder, parser, write_json
+from micro.scenes.jenike_preparation import FILL_AREA_FRACTION, MIN_PARTICLES
+from studies.shear_porosity.analysis import (BEHAVIOURS, HARDENING_EXCESS, PEAK_EXCESS,
+                                             SMOOTHING, VOLUME_THRESHOLD, WALL_MARGIN)
+from studies.shear_porosity.figures import plot_network, plot_stress, plot_volume
+from studies.shear_porosity.preparation import (KAPPA_S, MU_GRID, POROSITY_TOLERANCE, SIGMA,
+                                                TARGETS, prepare)
+from studies.shear_porosity.report import markdown, write_records
+from studies.shear_porosity.runs import run
+
+MAX_INERTIAL = 1e-2               # the largest inertial number of the options (quasi-static)
+
+
+def add_cell_options(arguments, *, particles: str, travel: str) -> None:
+    """The options of the Jenike-cell studies (this one and :mod:`studies.shear_band`):
+    ``--particles``, ``--travel``, ``--inertial`` and ``--seed``; ``particles`` and ``travel``
+    say their defaults (e.g. ``"600; quick 250"``)."""
+    arguments.add_argument("--particles", type=integer(MIN_PARTICLES, 20000), default=None,
+                           help=f"discs in the cell, >= {MIN_PARTICLES} (each ring at least 3 d "
+                                f"high) (default: {particles})")
+    arguments.add_argument("--travel", type=real(0, 100, low_open=True, unit="d"), default=None,
+                           help="shear displacement of the ring in mean diameters d [-] "
+                                f"(default: {travel})")
+    arguments.add_argument("--inertial", type=real(0, MAX_INERTIAL, low_open=True),
+                           default=None,
+                           help="inertial number I [-] of the shear, quasi-static "
+                                f"(<= {MAX_INERTIAL:g}) (default: 1e-3; quick 2e-3)")
+    arguments.add_argument("--seed", type=integer(0), default=1,
+                           help="packing seed")
+
+
+def main(argv=None):
+    arguments = parser("python -m studies.shear_porosity", __doc__.splitlines()[0],
+                       "results/shear_porosity")
+    add_cell_options(arguments, particles="600; quick 250", travel="4; quick 2")
+    arguments.add_argument("--presets", nargs="+", choices=sorted(TABLE1), default=None,
+                           metavar="PRESET",
+                           help="one to three different Table 1 laws, of "
+                                f"{', '.join(sorted(TABLE1))} (default: cohesive_kc8e8 hooke; "
+                                "quick cohesive_kc8e8)")
+    options = arguments.parse_args(argv)
+    if options.presets is not None and (len(set(options.presets)) != len(options.presets)
+                                        or len(options.presets) > 3):
+        arguments.error(f"argument --presets: {' '.join(options.presets)} is not allowed: "
+                        "must be one to three different Table 1 names")
+    quick = options.quick
+    particles = options.particles if options.particles is not None else (250 if quick else 600)
+    travel = options.travel if options.travel is not None else (2.0 if quick else 4.0)
+    inertial = options.inertial if options.inertial is not None else (2e-3 if quick else 1e-3)
+    presets = tuple(options.presets or (["cohesive_kc8e8"] if quick
+                                        else ["cohesive_kc8e8", "hooke"]))
+    start = time.perf_counter()
+    trials, chosen = prepare(particles, options.seed, inertial)
+    prepare_seconds = time.perf_counter() - start
+    results = []
+    for preset in presets:
+        for target in TARGETS:
+            trial, arrays = chosen[target]
+            r = run(preset, target, trial, arrays, particles=particles, seed=options.seed,
+                    inertial=inertial, travel=travel)
+            results.append(r)
+            print(f"{preset} eps {target:.2f}: eps_int {r['consolidated']['interior_porosity']:.3f}"
+                  f", sigma_lid {r['sigma_lid_mean']:.0f} Pa, sigma_split "
+                  f"{r['end']['sigma_split']:.0f} Pa, tau end {r['end']['tau']:.0f} Pa, eps_v end "
+                  f"{100 * r['measures']['volumetric_strain_end']:+.1f} %: {r['behaviour']} "
+                  f"({r['seconds']:.0f} s)", flush=True)
+    out = output_folder(options.out)   # only now: nothing is written if a run fails
+    plot_stress(results, presets, out / "shear_porosity_tau.png")
+    plot_volume(results, presets, out / "shear_porosity_volume.png")
+    plot_network([r for r in results if r["preset"] == presets[0]],
+                 out / "shear_porosity_network.png")
+    write_records(results, out / "shear_porosity.h5")
+    vtk = {}
+    for r in results:
+        stem = f"shear_porosity_{r['preset']}_eps{r['target_porosity']:.2f}"
+        vtk[stem] = export(r["_engine"], out, stem=stem)
+    table = markdown(results)
+    elapsed = time.perf_counter() - start
+    rows = [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
+    write_json(out / "shear_porosity.json", {
+        "rows": rows, "markdown": table, "particles": particles, "travel_diameters": travel,
+        "inertial_number": inertial, "sigma_N": SIGMA, "kappa_s": KAPPA_S,
+        "presets": list(presets), "quick": quick, "seed": options.seed,
+        "preparation": {"fill_area_fraction": FILL_AREA_FRACTION, "mu_grid": list(MU_GRID),
+                        "tolerance": POROSITY_TOLERANCE, "wall_margin_diameters": WALL_MARGIN,
+                        "trials": [dataclasses.asdict(t) for t in trials],
+                        "seconds": prepare_seconds},
+        "rules": {"curve": "tau_split / sigma_split", "smoothing_diameters": SMOOTHING,
+                  "peak_excess": PEAK_EXCESS, "hardening_excess": HARDENING_EXCESS,
+                  "volume_threshold": VOLUME_THRESHOLD, "behaviours": list(BEHAVIOURS)},
+        "vtk": vtk, "thickness_convention": "L_z = mean diameter", "wall_seconds": elapsed,
+        "cpu_seconds": time.process_time()})
+    print(table)
+    print(f"wall time {elapsed:.1f} s (preparation {prepare_seconds:.1f} s; CPU "
+          f"{time.process_time():.1f} s); wrote {out}/"
+          "shear_porosity_tau.png, _volume.png, _network.png, .h5, .json, .vtu")
+    headline({f"{r['preset']}@{r['target_porosity']:.2f}": {
+        "porosity": r["consolidated"]["interior_porosity"], "tau_end": r["end"]["tau"],
+        "friction_split_end": r["end"]["friction_split"],
+        "volumetric_strain_end": r["measures"]["volumetric_strain_end"],
+        "behaviour": r["behaviour"]} for r in results})
+    return rows

@@ -1,0 +1,112 @@
+"""micro.scenes.jenike_preparation: the fill below jamming, the temporary law, the settling loop
+and the whole-cell porosity (closed forms where there are any)."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from micro.contact import table1_preset
+from micro.dem.engine import Engine
+from micro.scenes.jenike_preparation import (FILL_AREA_FRACTION, FILL_OVERLAP, LID_SPEED,
+                                             MIN_PARTICLES, SERVO_CONTACTS, cell_porosity,
+                                             consolidation_cell, consolidation_scene, settle)
+from micro.validation import ParameterError
+
+SIGMA = 3e3                       # Pa
+
+
+@pytest.fixture(scope="module")
+def cell():
+    return consolidation_cell(MIN_PARTICLES, model=table1_preset("hooke"), sigma=SIGMA, seed=3,
+                              inertial=1e-2, name="jenike test")
+
+
+def test_cell_porosity_of_a_square_lattice():
+    # m x k discs of radius r on a square lattice of spacing 2 r fill W = 2 r m, h = 2 r k:
+    # eps = 1 - pi / 4; the same discs under a lid twice as high: eps = 1 - pi / 8
+    r, m, k = 1.5e-6, 6, 4
+    geometry = type("Geometry", (), {"width": 2 * r * m})()
+    radius = np.full(m * k, r)
+    h = 2 * r * k
+    assert float(cell_porosity(radius, geometry, h)) == pytest.approx(1 - math.pi / 4,
+                                                                      rel=1e-12)
+    eps = cell_porosity(radius, geometry, np.array([h, 2 * h]))
+    assert eps == pytest.approx([1 - math.pi / 4, 1 - math.pi / 8], rel=1e-12)
+
+
+def test_consolidation_cell_is_filled_below_jamming(cell):
+    g, scene = cell.geometry, cell.scene
+    s = Engine(scene).state
+    # filled height H = 2 y_gap at the area fraction phi: sum(pi r^2) = phi W H
+    solid = float(np.sum(np.pi * s.radius**2))
+    assert solid / (g.width * 2 * g.y_gap) == pytest.approx(FILL_AREA_FRACTION, rel=1e-9)
+    # relaxed fill: every pair overlap below FILL_OVERLAP d
+    i, j = np.triu_indices(s.count, 1)
+    gap = np.linalg.norm(s.position[i] - s.position[j], axis=1) - s.radius[i] - s.radius[j]
+    assert -gap.min() < FILL_OVERLAP * g.diameter
+    servo = scene.walls[g.lid].servo
+    assert servo.stress == SIGMA == cell.sigma
+    assert servo.relaxation_contacts == SERVO_CONTACTS
+    assert servo.max_speed == pytest.approx(LID_SPEED * g.diameter / scene.collision_time)
+    assert scene.name == "jenike test"
+    assert g.scaling.kappa_s == pytest.approx(1e3)
+    assert g.scaling.inertial_number == pytest.approx(1e-2)
+
+
+def test_min_particles_is_the_fewest_the_cell_accepts():
+    consolidation_cell(MIN_PARTICLES, model=table1_preset("hooke"), sigma=SIGMA)
+    with pytest.raises(ParameterError, match=f">= {MIN_PARTICLES} "):
+        consolidation_cell(MIN_PARTICLES - 1, model=table1_preset("hooke"), sigma=SIGMA)
+
+
+def test_consolidation_scene_is_the_temporary_law(cell):
+    scene = cell.scene
+    temporary = consolidation_scene(scene, 0.3)
+    friction = temporary.contact.friction
+    assert friction.mu_s == friction.mu_d == 0.3
+    assert not temporary.effects.adhesion and not temporary.effects.plasticity
+    unchanged = ("friction", "rotation", "damping")
+    assert all(getattr(temporary.effects, name) == getattr(scene.effects, name)
+               for name in unchanged)
+    assert temporary.contact.normal == scene.contact.normal
+    assert temporary.walls == scene.walls
+    assert np.array_equal(temporary.particles.position, scene.particles.position)
+    # the scene itself keeps the real law
+    assert scene.contact.friction.mu_s == table1_preset("hooke").friction.mu_s
+    with pytest.raises(ParameterError, match="mu"):
+        consolidation_scene(scene, -0.1)
+    frictionless = scene.replace(contact=dataclasses.replace(scene.contact, friction=None),
+                                 effects=dataclasses.replace(scene.effects, friction=False))
+    with pytest.raises(ParameterError, match="friction"):
+        consolidation_scene(frictionless, 0.1)
+
+
+def test_settle_stops_by_its_rule(cell):
+    engine = Engine(consolidation_scene(cell.scene, 0.0))
+    # fewer steps allowed than one chunk: nothing runs, the reading is the current one
+    reading = settle(engine, cell, chunk=100, max_steps=99)
+    assert engine.state.step == 0 and reading == cell.reading(engine)
+    # tolerances nothing can miss: one chunk, then stop
+    reading = settle(engine, cell, 1e9, stress_tolerance=1e9, chunk=100)
+    assert engine.state.step == 100 and reading == cell.reading(engine)
+    # tolerances nothing can meet: runs to max_steps
+    reading = settle(engine, cell, 1e-30, stress_tolerance=1e-30, chunk=100, max_steps=300)
+    assert engine.state.step == 400 and reading == cell.reading(engine)
+    with pytest.raises(ParameterError, match="chunk"):
+        settle(engine, cell, chunk=0)
+
+
+def test_settle_consolidates_to_the_lid_stress(cell):
+    # the study's stopping rule (lid still to 2e-4 d per chunk, sigma_lid within 2 %)
+    engine = Engine(consolidation_scene(cell.scene, 0.0))
+    reading = settle(engine, cell, chunk=5_000)
+    assert abs(reading.sigma_lid / SIGMA - 1.0) < 0.02
+    assert engine.state.step < 400_000
+    assert reading.shear_displacement == 0.0       # the ring stays at rest
+    # then the real law with a fresh history continues it (delta_max = 0 everywhere)
+    real = engine.continue_with(cell.scene, history="reset")
+    assert real.state.step == engine.state.step
+    assert np.array_equal(real.state.position, engine.state.position)
+    assert real.state.dt == pytest.approx(cell.scene.dt)
