@@ -18,9 +18,13 @@ rolling     none (0), spring (1): rolling spring with limit  k_r, mu_r, zeta_r
 
 The slots are derived from the contact model as the kernel sees it (the scene's effects already
 applied, :func:`micro.dem.scene.kernel_contact_model`): a slot whose parameters vanish is
-``none``. They are the one switchboard of the kernel: the model ids are frozen into the step
-kernel's closure (:func:`micro.dem.kernels.step_kernel`) and the state allocates a history array
-only for a slot that has one, so a compiled kernel contains the code of its models only.
+``none``. They are the one switchboard of the kernel: the normal law's model id is frozen into
+the step kernel's closure (:func:`micro.dem.kernels.step_kernel`) and the state allocates a
+history array only for a slot that has one (history, tangential, rolling), so a compiled kernel
+contains the code of its models only. The adhesion and damping slots (one subtraction, one
+multiply-add per contact) act through their parameters, f0 = 0 and zeta_n = 0 when ``none``:
+freezing them too doubled the kernels the test suite compiles (30 instead of about 20, each
+10-20 s) for no measurable speed.
 """
 
 from __future__ import annotations
@@ -79,9 +83,3 @@ class Slots:
         parts += [names[slot] for slot in ("damping", "adhesion", "tangential", "rolling")
                   if names[slot] != "none"]
         return "+".join(parts)
-
-    @property
-    def kernel_ids(self) -> tuple[int, int, int, int, int, int]:
-        """(normal, history, damping, adhesion, tangential, rolling) as ints, for the closure."""
-        return (self.normal, int(self.history), self.damping, self.adhesion, self.tangential,
-                self.rolling)

@@ -1,8 +1,8 @@
 """The 2D numba step kernel (discs): pair forces, wall forces, velocity Verlet, servos; many
 steps per call.
 
-Built by :func:`step_kernel` (a factory, cached per (contact slots, parallel)): the slots'
-model ids (:mod:`micro.contact.slots`) and the law source version from
+Built by :func:`step_kernel` (a factory, cached per (normal law, parallel)): the normal slot's
+model id (:mod:`micro.contact.slots`) and the law source version from
 :func:`micro.jit.law_source_version` are frozen in the closure and used in the body, so an edit
 of the contact-law modules gives a new cache entry instead of a stale kernel. Only ints and
 bools are frozen; the history arrays of a slot that is off are passed as ``None`` (numba
@@ -105,8 +105,7 @@ def record_contact(record, row, f_n, ftx, fty, branch, delta, f_hys, frx, fry):
 
 @inline
 def pair_forces(p0, p1, position, velocity, radius, mass, omega, pair_i, pair_j, dmax, xi, xir,
-                law, box, dt, force, torque, obs, record, observe, normal, adhesion, damping,
-                source_version):
+                law, box, dt, force, torque, obs, record, observe, normal, source_version):
     """Pair contacts p0..p1-1: forces (and torques) into ``force``/``torque``, history updated
     in place, history cleared for separated pairs."""
     plastic = dmax is not None
@@ -162,7 +161,7 @@ def pair_forces(p0, p1, position, velocity, radius, mass, omega, pair_i, pair_j,
         r1 = xir[p, 1] if rolling else 0.0
         (f_n, f_hys, nd, branch, k_branch, ftx, fty, x0, x1, frx, fry, r0, r1) = contact_law(
             delta, nx, ny, rvx, rvy, vrx, vry, a12, m_eff, d0, x0, x1, r0, r1, law, dt,
-            normal, plastic, adhesion, damping, friction, rolling, source_version)
+            normal, plastic, friction, rolling, source_version)
         if plastic:
             dmax[p] = nd
         if friction:
@@ -199,8 +198,7 @@ def pair_forces(p0, p1, position, velocity, radius, mass, omega, pair_i, pair_j,
 @inline
 def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, wxi, wxir,
                 wall_normal, wall_offset, wall_velocity, wall_servo, wall_law, dt, force, torque,
-                wall_force, wall_obs, obs, wrecord, observe, normal, adhesion, damping,
-                source_version):
+                wall_force, wall_obs, obs, wrecord, observe, normal, source_version):
     """Wall contacts: a wall is a body of infinite mass and radius, so a12 = 2 r_i and
     m_eff = m_i; the contact normal is the wall normal (from the wall to the particle).
 
@@ -256,7 +254,7 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
         r1 = wxir[q, 1] if rolling else 0.0
         (f_n, f_hys, nd, branch, k_branch, ftx, fty, x0, x1, frx, fry, r0, r1) = contact_law(
             delta, nx, ny, rvx, rvy, vrx, vry, a12, mass[i], d0, x0, x1, r0, r1, wall_law[w],
-            dt, normal, plastic, adhesion, damping, friction, rolling, source_version)
+            dt, normal, plastic, friction, rolling, source_version)
         if plastic:
             wdmax[q] = nd
         if friction:
@@ -427,12 +425,12 @@ def _after_drift(tmax, tbad, nt, n_walls, wall_velocity, wall_normal, wall_offse
     return CODE_DONE, -1
 
 
-def _make_step(source_version: int, parallel: bool, slot_ids: tuple):
+def _make_step(source_version: int, parallel: bool, normal_model: int):
     SOURCE = source_version
     PARALLEL = parallel
-    # the slots' model ids, frozen (Slots.kernel_ids); the history, tangential and rolling
-    # slots also decide which state arrays exist (None when off), which numba specialises on
-    NORMAL, _history, DAMPING, ADHESION, _tangential, _rolling = slot_ids
+    # the normal slot's model id, frozen; the history, tangential and rolling slots decide which
+    # state arrays exist (None when off), which numba specialises on
+    NORMAL = normal_model
 
     def step(phase, nsteps, observe_last, threads, position, velocity, force, radius, mass,
              inv_mass, omega, torque, inv_inertia, angle, displacement, pair_i, pair_j, dmax, xi,
@@ -491,12 +489,12 @@ def _make_step(source_version: int, parallel: bool, slot_ids: tuple):
                         pair_forces(n_pairs * t // nt, n_pairs * (t + 1) // nt, position,
                                     velocity, radius, mass, omega, pair_i, pair_j, dmax, xi, xir,
                                     law, box, dt, fbuf[t], tbuf[t], obuf[t], record, observe,
-                                    NORMAL, ADHESION, DAMPING, SOURCE)
+                                    NORMAL, SOURCE)
                     else:
                         pair_forces(n_pairs * t // nt, n_pairs * (t + 1) // nt, position,
                                     velocity, radius, mass, omega, pair_i, pair_j, dmax, xi, xir,
                                     law, box, dt, fbuf[t], None, obuf[t], record, observe,
-                                    NORMAL, ADHESION, DAMPING, SOURCE)
+                                    NORMAL, SOURCE)
                 if observe:
                     for u in range(nt):
                         for c in range(8):
@@ -512,13 +510,13 @@ def _make_step(source_version: int, parallel: bool, slot_ids: tuple):
                         wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i,
                                     wdmax, wxi, wxir, wall_normal, wall_offset, wall_velocity,
                                     wall_servo, wall_law, dt, fbuf[0], tbuf[0], wall_force,
-                                    wall_obs, obs, wrecord, observe, NORMAL, ADHESION, DAMPING,
+                                    wall_obs, obs, wrecord, observe, NORMAL,
                                     SOURCE)
                     else:
                         wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i,
                                     wdmax, wxi, wxir, wall_normal, wall_offset, wall_velocity,
                                     wall_servo, wall_law, dt, fbuf[0], None, wall_force,
-                                    wall_obs, obs, wrecord, observe, NORMAL, ADHESION, DAMPING,
+                                    wall_obs, obs, wrecord, observe, NORMAL,
                                     SOURCE)
                     servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, dt)
                 fuse = s < nsteps - 1 and not control
@@ -590,7 +588,7 @@ def _make_step(source_version: int, parallel: bool, slot_ids: tuple):
                     obs[c] = 0.0
             pair_forces(0, n_pairs, position, velocity, radius, mass, omega, pair_i, pair_j,
                         dmax, xi, xir, law, box, dt, force, torque, obs, record, observe, NORMAL,
-                        ADHESION, DAMPING, SOURCE)
+                        SOURCE)
             for w in range(n_walls):
                 wall_force[w, 0] = 0.0
                 wall_force[w, 1] = 0.0
@@ -601,7 +599,7 @@ def _make_step(source_version: int, parallel: bool, slot_ids: tuple):
                             wxir, wall_normal, wall_offset, wall_velocity, wall_servo, wall_law,
                             dt,
                             force, torque, wall_force, wall_obs, obs, wrecord, observe, NORMAL,
-                            ADHESION, DAMPING, SOURCE)
+                            SOURCE)
                 servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, dt)
             counters[0] += 1
             # ---- second half kick (fused with the next step's drift unless last or a
@@ -629,12 +627,14 @@ def step_kernel(slots: Slots, parallel: bool = False):
     """The step kernel for the contact ``slots`` (:class:`micro.contact.slots.Slots`) and the
     current law and kernel sources (serial or parallel variant).
 
-    The slots' model ids are frozen into the closure (one compiled kernel per composition); the
-    frozen version hashes the contact laws and the inlined DEM helper modules
-    (:data:`KERNEL_MODULES`), so a stale cached kernel is never reused after an edit."""
-    return _step_kernel(slots.kernel_ids, bool(parallel))
+    The normal law's model id is frozen into the closure and the history, tangential and rolling
+    slots are None patterns of the state arrays (one compiled variant per composition); adhesion
+    and damping act through their parameters. The frozen version hashes the contact laws and the
+    inlined DEM helper modules (:data:`KERNEL_MODULES`), so a stale cached kernel is never
+    reused after an edit."""
+    return _step_kernel(slots.normal, bool(parallel))
 
 
 @cache
-def _step_kernel(slot_ids: tuple, parallel: bool):
-    return _make_step(law_source_version(KERNEL_MODULES), parallel, slot_ids)
+def _step_kernel(normal_model: int, parallel: bool):
+    return _make_step(law_source_version(KERNEL_MODULES), parallel, normal_model)

@@ -8,10 +8,12 @@ relative velocity of the contact points v_rel = v_i^c - v_j^c [m/s] (translation
 and the relative rolling velocity v_r = -a12/2 (omega_i - omega_j) t [m/s] with t = (-n_y, n_x).
 
 ``law`` is the law vector (:meth:`micro.dem.scene.Scene.law_vector`, indexed by
-:class:`micro.dem.layout.Law`). ``normal``, ``adhesion`` and ``damping`` are the slots' model
-ids and ``history``, ``friction``, ``rolling`` whether those slots are on; all are compile-time
-constants at every call site (frozen in the step kernel's closure, or ``array is not None``), so
-a switched-off slot leaves no code behind.
+:class:`micro.dem.layout.Law`). ``normal`` is the normal slot's model id and ``history``,
+``friction``, ``rolling`` whether those slots are on; all are compile-time constants at every
+call site (frozen in the step kernel's closure, or ``array is not None``), so a switched-off
+slot leaves no code behind. The adhesion and damping slots are one subtraction and one
+multiply-add: they act through their parameters at run time (f0 = 0, zeta_n = 0 when
+``none``), which keeps the number of compiled kernels down (docs/physics.md section 5).
 
 Tangential (Cundall-Strack, :mod:`micro.contact.friction`)::
 
@@ -38,16 +40,14 @@ inline = numba.njit(inline="always")
 
 @inline
 def contact_law(delta, nx, ny, rvx, rvy, vrx, vry, a12, m_eff, dmax, xix, xiy, xrx, xry, law,
-                dt, normal, history, adhesion, damping, friction, rolling, source_version):
+                dt, normal, history, friction, rolling, source_version):
     """Forces of one contact. Returns
     (f_n, f_hys, new_dmax, branch, k_branch, f_tx, f_ty, xix, xiy, f_rx, f_ry, xrx, xry)."""
     f_hys, new_dmax, branch, k_branch, f_coulomb = normal_elastic(
         normal, delta, dmax, law[Law.NORMAL_0], law[Law.NORMAL_1], law[Law.NORMAL_2],
         law[Law.NORMAL_3], a12, history)
-    f_n = f_hys
-    if adhesion:
-        f_n -= law[Law.F0]
-    if damping:
+    f_n = f_hys - law[Law.F0]
+    if law[Law.ZETA_N] > 0.0:
         delta_rate = -(rvx * nx + rvy * ny)
         f_n += dashpot_coefficient(law[Law.ZETA_N], m_eff, k_branch) * delta_rate
     ftx = 0.0

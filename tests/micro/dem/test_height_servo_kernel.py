@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from micro.dem.engine import Engine
+from micro.dem.layout import BoxEntry, Scalar
 from micro.dem.scene import LeesEdwards
 from test_lees_edwards_stress import stress_controlled_cell
 
@@ -25,21 +26,21 @@ def python_controlled(scene, steps, threads=1):
         if s.step != boundary:
             break
         sigma_yy = float(engine.stress()[1, 1])
-        area = s.box[2] * s.box[3]
+        area = s.box[BoxEntry.L_X] * s.box[BoxEntry.L_Y]
         phi = float(np.pi * np.sum(s.radius**2)) / area
         stiffness = max(scene.contact.normal.k2, scene.contact.normal.k1)
         thickness = scene.particles.thickness
         modulus = max(engine.coordination(), 1.0) * phi * stiffness / (np.pi * thickness)
         gain = le.control_interval * scene.dt / (le.relaxation_contacts * scene.collision_time)
         strain = (sigma_yy - le.normal_stress) / modulus * gain
-        cap = 0.01 * scene.particles.mean_diameter / s.box[3]
+        cap = 0.01 * scene.particles.mean_diameter / s.box[BoxEntry.L_Y]
         strain = float(np.clip(strain, -cap, cap))
-        lower = s.box[1]
+        lower = s.box[BoxEntry.LO_Y]
         moved = lower + (s.position[:, 1] - lower) * (1.0 + strain)
         s.displacement[:, 1] += moved - s.position[:, 1]
         s.position[:, 1] = moved
-        s.box[3] *= 1.0 + strain
-        s.box[7] = le.shear_rate * s.box[3]
+        s.box[BoxEntry.L_Y] *= 1.0 + strain
+        s.box[BoxEntry.LE_VELOCITY] = le.shear_rate * s.box[BoxEntry.L_Y]
     return engine
 
 
@@ -54,7 +55,7 @@ def test_kernel_height_control_equals_the_python_loop(threads):
     kernel.advance(2003)
     reference = python_controlled(scene, 2003, threads=threads)
     assert kernel.state.rebuilds > 1
-    assert kernel.state.box[3] != scene.box.length[1]     # the height moved
+    assert kernel.state.box_length[1] != scene.box.length[1]     # the height moved
     np.testing.assert_array_equal(kernel.state.position, reference.state.position)
     np.testing.assert_array_equal(kernel.state.velocity, reference.state.velocity)
     np.testing.assert_array_equal(kernel.state.box, reference.state.box)
@@ -66,7 +67,7 @@ def test_integral_control_resumes_bit_identically(tmp_path):
     scene = base.replace(lees_edwards=dataclasses.replace(base.lees_edwards, integral_gain=None))
     straight = Engine(scene)
     straight.run(330, sample_every=30)
-    assert straight.state.scalars[5] != 0.0
+    assert straight.state.scalars[Scalar.HEIGHT_INTEGRAL] != 0.0
     first = Engine(scene)
     path = tmp_path / "run.h5"
     first.run(150, path=path, sample_every=30, checkpoint_every=150)
