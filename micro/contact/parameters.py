@@ -80,7 +80,9 @@ class LudingParameters:
     restitution : float [-]
         Normal restitution coefficient e of the linear dashpot, 0 < e <= 1 (1: no dashpot). The
         dashpot gamma_n = 2 zeta sqrt(m_eff k_branch), zeta = -ln e / sqrt(pi^2 + ln^2 e), is
-        built from the stiffness of the current branch, never from the adhesive force.
+        built from the stiffness of the current branch, never from the adhesive force. At the
+        default dt = t_c / 50 a collision gives e about 0.9 % low at e = 0.5 (1.5 % at 0.3;
+        docs/physics.md section 6).
     stiffness_scale : float [-]
         The factor s by which :meth:`scaled` multiplied the stiffnesses of the physical law
         (1 for physical parameters). phi_f is then the physical plasticity depth divided by s, so
@@ -219,7 +221,9 @@ class HookeParameters:
     f0 : float [N]
         Constant adhesion while in contact, >= 0; the pull-off force at every preload.
     restitution : float [-]
-        Normal restitution of the dashpot gamma_n = 2 zeta sqrt(m_eff k), 0 < e <= 1.
+        Normal restitution of the dashpot gamma_n = 2 zeta sqrt(m_eff k), 0 < e <= 1 (at the
+        default dt = t_c / 50 a collision gives e about 0.9 % low at e = 0.5; docs/physics.md
+        section 6).
     stiffness_scale : float [-]
         The factor :meth:`scaled` multiplied k by (1 for the physical law).
     """
@@ -304,7 +308,8 @@ class FrictionParameters:
     mu_d : float or None [-]
         Dynamic (sliding) coefficient, 0 <= mu_d <= mu_s; defaults to mu_s.
     restitution : float [-]
-        Tangential restitution (dashpot gamma_t = 2 zeta sqrt(m_eff k_t)), 0 < e <= 1.
+        Tangential restitution (dashpot gamma_t = 2 zeta sqrt(m_eff k_t)), 0 < e <= 1 (the
+        time step's first-order error on it: docs/physics.md section 6).
     """
 
     mu_s: float

@@ -23,8 +23,8 @@ the step kernel's closure (:func:`micro.dem.kernels.step_kernel`) and the state 
 history array only for a slot that has one (history, tangential, rolling), so a compiled kernel
 contains the code of its models only. The adhesion and damping slots (one subtraction, one
 multiply-add per contact) act through their parameters, f0 = 0 and zeta_n = 0 when ``none``:
-freezing them too doubled the kernels the test suite compiles (30 instead of about 20, each
-10-20 s) for no measurable speed.
+freezing them too doubled the kernel variants the test suite compiles (30 instead of 15 in a
+clean-clone CI run, each 10-20 s).
 """
 
 from __future__ import annotations
