@@ -122,24 +122,6 @@ def dashpot_coefficient(damping_ratio, effective_mass, stiffness):
 
 
 @jit
-def normal_force(delta, delta_rate, delta_max, k1, k2_hat, kc, f0, delta_max_star,
-                 damping_ratio, effective_mass):
-    """Total normal force f_n = f_hys - f0 + gamma_n d(delta)/dt [N] for ``delta`` > 0.
-
-    ``delta_rate`` [m/s] is d(delta)/dt (> 0 while approaching); gamma_n follows from the damping
-    ratio and the branch stiffness (:func:`branch_stiffness`). Returns
-    ``(f_n, f_hys, new_delta_max, branch)``.
-    """
-    f_hys, new_delta_max, branch = hysteretic_force(delta, delta_max, k1, k2_hat, kc,
-                                                    delta_max_star)
-    f_n = f_hys - f0
-    if damping_ratio > 0.0:
-        k = branch_stiffness(branch, new_delta_max, k1, k2_hat, delta_max_star)
-        f_n += dashpot_coefficient(damping_ratio, effective_mass, k) * delta_rate
-    return f_n, f_hys, new_delta_max, branch
-
-
-@jit
 def kernel_normal(delta, delta_max, k1, k2_hat, kc, phi_f, a12, history):
     """The normal slot's interface (:mod:`micro.contact.normal`) for this law, ``delta`` > 0.
 

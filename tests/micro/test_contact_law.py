@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 from micro.contact import (LudingParameters, force_free_overlap, maximal_attraction,
                            minimum_overlap, normal_force_path, pull_off_force)
 from micro.contact.luding import (BRANCH_ADHESIVE, BRANCH_LIMIT, BRANCH_LOADING,
-                                  BRANCH_RELOADING, hysteretic_force, normal_force,
-                                  unloading_stiffness)
+                                  BRANCH_RELOADING, dashpot_coefficient, hysteretic_force,
+                                  kernel_normal, unloading_stiffness)
 
 A12 = 3e-6  # m, two 3 um discs
 CONSTANT = LudingParameters(k1=1e8, k2=2e8, kc=8e8, f0=5e-9)
@@ -188,18 +188,22 @@ def test_separation_clears_history():
     assert force[2] == pytest.approx(1e8 * 1e-15 - 5e-9, rel=RTOL, abs=0)
 
 
-def test_dashpot_uses_branch_stiffness_and_opposes_motion():
+def test_dashpot_uses_branch_stiffness():
+    # the normal slot returns the branch stiffness the damping slot builds its dashpot on:
+    # k1 on virgin loading, k2 on un/reloading (never a force that includes adhesion)
     m_eff = 1e-13
     zeta = 0.3
     delta = 1e-15
-    f_n, f_hys, _, branch = normal_force.py_func(delta, 1e-3, 0.0, 1e8, 2e8, 0.0, 0.0, np.inf,
-                                                 zeta, m_eff)
-    assert branch == BRANCH_LOADING
-    assert f_n - f_hys == pytest.approx(2 * zeta * math.sqrt(m_eff * 1e8) * 1e-3, rel=RTOL, abs=0)
-    f_n, f_hys, _, branch = normal_force.py_func(1.5 * delta, -1e-3, 2e-15, 1e8, 2e8, 0.0, 0.0,
-                                                 np.inf, zeta, m_eff)
-    assert branch == BRANCH_RELOADING
-    assert f_n - f_hys == pytest.approx(-2 * zeta * math.sqrt(m_eff * 2e8) * 1e-3, rel=RTOL, abs=0)
+    f_hys, _, branch, k_branch, _ = kernel_normal.py_func(delta, 0.0, 1e8, 2e8, 0.0, 0.0, 1.0,
+                                                          True)
+    assert branch == BRANCH_LOADING and k_branch == 1e8
+    assert dashpot_coefficient(zeta, m_eff, k_branch) * 1e-3 == pytest.approx(
+        2 * zeta * math.sqrt(m_eff * 1e8) * 1e-3, rel=RTOL, abs=0)
+    f_hys, _, branch, k_branch, _ = kernel_normal.py_func(1.5 * delta, 2e-15, 1e8, 2e8, 0.0, 0.0,
+                                                          1.0, True)
+    assert branch == BRANCH_RELOADING and k_branch == 2e8
+    assert dashpot_coefficient(zeta, m_eff, k_branch) == pytest.approx(
+        2 * zeta * math.sqrt(m_eff * 2e8), rel=RTOL, abs=0)
 
 
 def test_jitted_and_python_laws_agree():
