@@ -34,7 +34,6 @@ from dataclasses import dataclass
 from micro.contact.normal import MODEL_ID, NORMAL_LAWS
 from micro.contact.parameters import ContactModel
 
-NONE = 0
 DAMPING_MODELS = ("none", "viscoelastic")
 ADHESION_MODELS = ("none", "constant")
 TANGENTIAL_MODELS = ("none", "coulomb")

@@ -328,12 +328,11 @@ class Wall:
     costs nothing in the kernel.
 
     ``contact`` is the wall's own contact model (the wall law; default ``None``: the particles'
-    law). It composes the particles' slots (the same normal law, its own parameters): it may
-    switch friction, rolling, adhesion or damping off at the wall - a missing friction or rolling
+    law), with the scene's effects applied. It composes the particles' slots: the same normal law
+    with its own parameters, its own adhesion and damping; a missing friction or rolling
     sub-model is a frictionless (mu = 0) one, so ``ContactModel(normal)`` with f0 = kc = 0 is a
-    smooth, non-adhesive wall - but not on where the particles' law has them off, and its stiffest
-    branch may be at most twice the particles' (a wall contact's mass m_i is twice the lightest
-    pair's m_eff, so the time step holds).
+    smooth, non-adhesive wall. Its stiffest branch may be at most twice the particles' (a wall
+    contact's mass m_i is twice the lightest pair's m_eff, so the time step holds).
 
     ``span`` = (a, b): the wall's length is the current distance between the two parallel,
     opposing walls a and b (indices into the scene's walls), -(offset_a + offset_b); the servo
@@ -615,7 +614,7 @@ class Scene:
     def _wall_kernel_contact(self, index: int, wall: Wall) -> ContactModel:
         """The wall law of ``wall`` as the kernel sees it: the effects applied, composed in
         the particles' slots (a missing friction or rolling sub-model becomes a frictionless
-        one); ParameterError for a law that needs a slot the particles' law has off."""
+        one); ParameterError for another normal law or a too stiff one, or a bad span."""
         particles = self.kernel_contact
         name = f"walls[{index}].contact"
         if wall.span is not None:
@@ -635,13 +634,10 @@ class Scene:
             raise ParameterError(name, wall.contact,
                                  f"a wall law with the particles' normal law "
                                  f"({particles.normal.model})")
-        mine = Slots.of(law, self.effects.plasticity)
+        # the effects already dropped a wall's friction / rolling where the particles have none
+        # (Effects.friction and .rolling need the particles' sub-models); adhesion and damping
+        # act through each wall's law vector
         theirs = self._slots
-        for slot in ("damping", "adhesion", "tangential", "rolling"):
-            if getattr(mine, slot) and not getattr(theirs, slot):
-                raise ParameterError(name, wall.contact,
-                                     f"a wall law without {slot} (the particles' law has "
-                                     "it off, so the kernel has no code for it)")
         friction, rolling = law.friction, law.rolling
         if theirs.tangential and friction is None:
             friction = FrictionParameters(mu_s=0.0, k_t=particles.friction.k_t)

@@ -8,6 +8,7 @@ import pytest
 from dem_helpers import R
 from micro.contact import ContactModel, FrictionParameters, HookeParameters, LudingParameters
 from micro.dem.engine import Engine
+from micro.dem.layout import Law
 from micro.dem.scene import Box, Effects, Particles, Scene, Servo, Wall
 from micro.validation import ParameterError
 
@@ -51,13 +52,21 @@ def test_a_wall_law_outside_the_particles_slots_is_named(wall_contact, needs):
     assert info.value.name == "walls[0].contact"
 
 
-def test_a_wall_law_cannot_switch_on_a_slot_the_particles_have_off():
-    # the particles' law has no constant adhesion (f0 = 0: the adhesion slot is none), so the
-    # kernel has no -f0 term a sticky wall could use
+def test_a_wall_adheres_with_its_own_f0_where_the_particles_have_none():
+    # particles without constant adhesion, a sticky floor (f0 = 2e-8 N); plasticity off, so
+    # k2 = k1 and the disc comes to rest at k1 delta - f0 = m g: delta = (m g + f0) / k1
+    f0 = 2e-8
     no_f0 = ContactModel(dataclasses.replace(LAW.normal, f0=0.0), LAW.friction)
+    sticky = ContactModel(LAW.normal)
     particles = Particles(np.array([[0.0, R]]), np.full(1, R))
-    with pytest.raises(ParameterError, match="without adhesion"):
-        Scene(particles, no_f0, BOX, walls=(Wall((0.0, 1.0), 0.0, contact=LAW),))
+    weight = float(particles.mass[0]) * 9.81
+    scene = Scene(particles, no_f0, BOX, effects=Effects(gravity=True, plasticity=False),
+                  walls=(Wall((0.0, 1.0), 0.0, contact=sticky),), gravity=(0.0, -9.81))
+    assert scene.slots.adhesion == 0 and scene.wall_law_vectors()[0, Law.F0] == f0
+    engine = Engine(scene)
+    engine.advance(20_000)
+    overlap = R - engine.state.position[0, 1]
+    assert overlap == pytest.approx((weight + f0) / LAW.normal.k1, rel=1e-6)
 
 
 def test_a_span_names_two_opposing_walls_and_sets_stresses_not_forces():
