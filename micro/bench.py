@@ -2,7 +2,8 @@
 
     python -m micro.bench --particles 2000 --steps 2000 [--threads T] [--effects full]
                           [--lammps] [--effect-table]
-    python -m micro.bench --workload sheared-cohesive --particles 2000 [--threads T]
+    python -m micro.bench --workload sheared-cohesive --particles 2000 [--replicas R]
+                          [--threads T] [--lammps]
 
 Packing: area fraction 0.84 (``--phi``), diameters 3 +- 0.5 um uniform, TiO2 density, L_z = d;
 Table 1 cohesive model (k1 = 1e8, k2 = 2e8, kc = 2e8 N/m, f0 = 5 nN, mu = 0.5, k_t = 2/7 k1,
@@ -105,7 +106,12 @@ def measure(scene: Scene, steps: int, threads: int, warmup: int, repeat: int = 1
             "effects": scene.effects.key, "dt": scene.dt, "engine": engine}
 
 
-def run_lammps(scene: Scene, steps: int, warmup: int) -> dict | None:
+def run_lammps(scene: Scene, steps: int, warmup: int, state=None) -> dict | None:
+    """Time LAMMPS ``gran/hooke/history`` (one core, ``bench_lammps.in``) on the packing of
+    ``scene`` or, with ``state`` (a :class:`~micro.dem.state.State` of a Lees-Edwards scene), on
+    that state: its positions, velocities and spins, its box, and its Lees-Edwards offset as the
+    tilt xy of LAMMPS' triclinic box (wrapped to [-L_x/2, L_x/2], the image across y shifted by
+    xy as the Lees-Edwards image is). None without LAMMPS."""
     exe = shutil.which("lmp") or shutil.which("lmp_serial")
     if exe is None:
         print("LAMMPS not found (apt-get install lammps): skipped", file=sys.stderr)
@@ -114,18 +120,33 @@ def run_lammps(scene: Scene, steps: int, warmup: int) -> dict | None:
     model = scene.kernel_contact
     n = p.count
     m_typ = float(np.median(p.mass)) / 2.0
-    lo, hi = scene.box.lower, scene.box.upper
+    if state is None:
+        lo, hi, tilt = scene.box.lower, scene.box.upper, 0.0
+        position, velocity, omega = p.position, None, None
+    else:
+        lo = (float(state.box[0]), float(state.box[1]))
+        hi = (lo[0] + float(state.box[2]), lo[1] + float(state.box[3]))
+        tilt = float(state.box[6])
+        if tilt > 0.5 * state.box[2]:
+            tilt -= float(state.box[2])
+        position, velocity = state.position, state.velocity
+        omega = state.omega[:, 0] if state.omega is not None else np.zeros(n)
     template = open(os.path.join(os.path.dirname(__file__), "dem", "bench_lammps.in")).read()
     with tempfile.TemporaryDirectory() as tmp:
         data = os.path.join(tmp, "packing.data")
         with open(data, "w") as f:
             f.write(f"micro.bench packing\n\n{n} atoms\n1 atom types\n\n"
                     f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi\n{lo[1]:.17g} {hi[1]:.17g} ylo yhi\n"
-                    f"-5e-7 5e-7 zlo zhi\n0 0 0 xy xz yz\n\nAtoms # sphere\n\n")
+                    f"-5e-7 5e-7 zlo zhi\n{tilt:.17g} 0 0 xy xz yz\n\nAtoms # sphere\n\n")
             # 2D: LAMMPS sphere density is mass per area -> rho L_z gives m = rho pi r^2 L_z
             for k in range(n):
                 f.write(f"{k + 1} 1 {2 * p.radius[k]:.17g} {p.density * p.thickness:.17g} "
-                        f"{p.position[k, 0]:.17g} {p.position[k, 1]:.17g} 0\n")
+                        f"{position[k, 0]:.17g} {position[k, 1]:.17g} 0\n")
+            if velocity is not None:
+                f.write("\nVelocities\n\n")
+                for k in range(n):
+                    f.write(f"{k + 1} {velocity[k, 0]:.17g} {velocity[k, 1]:.17g} 0 0 0 "
+                            f"{omega[k]:.17g}\n")
         zeta_n = model.normal.damping_ratio
         zeta_t = model.friction.damping_ratio
         # gran/hooke/history damping is mass-normalised: F = m_eff gamma v
@@ -140,8 +161,7 @@ def run_lammps(scene: Scene, steps: int, warmup: int) -> dict | None:
         with open(inp, "w") as f:
             f.write(text)
         env = dict(os.environ, OMP_NUM_THREADS="1")
-        out = subprocess.run([exe, "-in", inp, "-log", "none", "-screen", "none"] if False
-                             else [exe, "-in", inp, "-log", os.path.join(tmp, "log")],
+        out = subprocess.run([exe, "-in", inp, "-log", os.path.join(tmp, "log")],
                              capture_output=True, text=True, env=env, cwd=tmp)
         log = out.stdout
     loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps", log)
@@ -175,9 +195,12 @@ def effect_table(particles, box, steps, threads, warmup, repeat) -> str:
 
 
 WORKLOADS = ("free-shear", "sheared-cohesive")
+#: warm-up steps of each workload when ``--warmup`` is not given (the sheared-cohesive cell
+#: needs about 1,000 steps for its height servo to bring sigma_yy to 3 kPa from the packing)
+DEFAULT_WARMUP = {"free-shear": 200, "sheared-cohesive": 2000}
 
 
-def sheared_cohesive_engine(particles: int, seed: int, threads: int) -> Engine:
+def sheared_cohesive_engine(particles: int, seed: int, threads: int = 1) -> Engine:
     """The real workload of the shear tests: a stress-controlled periodic cell of the kc = 8e8
     law at 3 kPa (``micro.scenes.periodic_shear.periodic_shear_cell``: scaled to kappa_s = 1e3,
     sheared at I = 1e-3, the in-kernel height servo on)."""
@@ -187,31 +210,120 @@ def sheared_cohesive_engine(particles: int, seed: int, threads: int) -> Engine:
     return cell.engine(threads=threads)
 
 
-def measure_workload(engine: Engine, steps: int, warmup: int, repeat: int,
-                     sample_every: int) -> dict:
-    """Time ``engine.run(steps, sample_every=...)`` (servo and sampling on) ``repeat`` times
-    after ``warmup`` untimed steps. ``python_fraction``: the share of the wall time spent
+def hooke_equivalent(engine: Engine) -> Engine:
+    """An engine on the current state of ``engine`` (positions, velocities, spins, box height,
+    Lees-Edwards offset, tangential springs) with the physics LAMMPS ``gran/hooke/history``
+    has: the linear spring k1 (no plasticity, no adhesion), Coulomb friction with tangential
+    history, rotation, damping; Lees-Edwards shear at the same rate and fixed volume (no height
+    servo), same time step."""
+    from micro.dem.scene import Box, Particles
+    s = engine.state
+    scene = engine.scene
+    lo_x, lo_y, l_x, l_y = (float(v) for v in s.box[:4])
+    particles = Particles(s.position.copy(), s.radius.copy(), scene.particles.density,
+                          scene.particles.thickness, velocity=s.velocity.copy(),
+                          angular_velocity=None if s.omega is None else s.omega.copy())
+    equivalent = Scene(particles, scene.contact, Box((lo_x, lo_y), (lo_x + l_x, lo_y + l_y),
+                                                      (True, True)),
+                       effects=PRESETS["lammps"], dt=scene.dt,
+                       lees_edwards=LeesEdwards(scene.lees_edwards.shear_rate),
+                       name="hooke-equivalent")
+    return Engine.from_arrays(equivalent, s.arrays())
+
+
+def _ensemble_pass(engines, threads, steps, sample_every):
+    """One timed pass: every engine runs ``steps`` steps (sampling on) on ``threads`` worker
+    threads; returns (wall seconds, python_fraction)."""
+    from micro.dem.ensemble import Ensemble
+    ensemble = Ensemble(engines, threads=threads)
+    outcome = ensemble.run(steps, sample_every=sample_every)
+    if outcome.diverged:
+        raise RuntimeError(f"benchmark replicas diverged: {sorted(outcome.diverged)}")
+    return ensemble.wall_seconds, ensemble.python_fraction
+
+
+def _engine_pass(engine, steps, sample_every):
+    k0 = engine.kernel_seconds
+    t0 = time.perf_counter()
+    engine.run(steps, sample_every=sample_every)
+    seconds = time.perf_counter() - t0
+    return seconds, 1.0 - (engine.kernel_seconds - k0) / seconds
+
+
+def measure_workload(particles: int, seed: int, replicas: int, threads: int, steps: int,
+                     warmup: int, repeat: int, sample_every: int) -> dict:
+    """Time the sheared-cohesive workload: ``replicas`` cells (seeds seed, seed + 1, ...) each
+    ``warmup`` untimed steps, then ``repeat`` timed passes of ``steps`` steps (servo and
+    sampling on, ``engine.run(steps, sample_every=...)``).
+
+    ``threads`` > 1 with ``replicas`` > 1: the replicas run as an ensemble on ``threads`` worker
+    threads (:mod:`micro.dem.ensemble`); with one replica: the parallel kernel on the one cell
+    (a copy of its state). Every pass with more than one thread alternates with a one-thread
+    pass of the same replicas (one after another), so ``speedup_vs_one_thread`` compares runs of
+    the same command. ``python_fraction``: the share of the worker threads' wall time spent
     outside the compiled kernel (sampling, neighbour rebuilds, Python glue)."""
-    engine.advance(1, observe=False)
-    first = engine.first_call_seconds
-    engine.run(warmup, sample_every=sample_every)
-    times, kernel = [], []
+    engines = [sheared_cohesive_engine(particles, seed + k) for k in range(replicas)]
+    first = []
+    for engine in engines:
+        engine.advance(1, observe=False)
+        first.append(engine.first_call_seconds)
+        engine.run(warmup, sample_every=sample_every)
+    parallel = None
+    if threads > 1 and replicas == 1:
+        parallel = Engine.from_arrays(engines[0].scene, engines[0].state.arrays(),
+                                      threads=threads)
+        parallel.run(max(warmup // 10, 1), sample_every=sample_every)   # compile / load
+    one, many = [], []
     for _ in range(max(1, repeat)):
-        k0 = engine.kernel_seconds
-        t0 = time.perf_counter()
-        engine.run(steps, sample_every=sample_every)
-        times.append(time.perf_counter() - t0)
-        kernel.append(engine.kernel_seconds - k0)
-    best = int(np.argmin(times))
-    n = engine.state.count
-    return {"particle_steps_per_s": n * steps / times[best],
-            "median_particle_steps_per_s": n * steps / float(np.median(times)),
-            "python_fraction": 1.0 - kernel[best] / times[best],
-            "contacts_per_particle": engine.coordination(), "particles": n, "replicas": 1,
-            "steps": steps, "sample_every": sample_every, "threads": engine.threads,
-            "seconds": times[best], "repeat": len(times), "first_call_s": first,
-            "effects": engine.scene.effects.key, "slots": engine.scene.slots.key,
-            "dt": engine.scene.dt}
+        one.append(_ensemble_pass(engines, 1, steps, sample_every))
+        if threads > 1:
+            many.append(_engine_pass(parallel, steps, sample_every) if parallel is not None
+                        else _ensemble_pass(engines, threads, steps, sample_every))
+    timed = many or one
+    best = min(range(len(timed)), key=lambda k: timed[k][0])
+    seconds, fraction = timed[best]
+    work = particles * replicas * steps
+    result = {"particle_steps_per_s": work / seconds,
+              "median_particle_steps_per_s": work / float(np.median([t for t, _ in timed])),
+              "python_fraction": fraction,
+              "contacts_per_particle": float(np.mean([e.coordination() for e in engines])),
+              "particles": particles, "replicas": replicas, "threads": threads,
+              "steps": steps, "sample_every": sample_every, "seconds": seconds,
+              "repeat": len(timed), "first_call_s": max(first),
+              "effects": engines[0].scene.effects.key, "slots": engines[0].scene.slots.key,
+              "dt": engines[0].scene.dt}
+    one_best = min(t for t, _ in one)
+    result["one_thread_particle_steps_per_s"] = work / one_best
+    result["speedup_vs_one_thread"] = one_best / seconds
+    result["engine"] = engines[0]
+    return result
+
+
+def compare_with_lammps(engine: Engine, steps: int, warmup: int, repeat: int) -> dict | None:
+    """LAMMPS ``gran/hooke/history`` (one core) and this engine on the Hooke-equivalent state of
+    ``engine`` (:func:`hooke_equivalent`), best of ``repeat`` each, alternated; None without
+    LAMMPS."""
+    equivalent = hooke_equivalent(engine)
+    ours, theirs = [], []
+    for _ in range(max(1, repeat)):
+        ours.append(measure_engine(equivalent, steps))
+        run = run_lammps(equivalent.scene, steps, warmup, state=equivalent.state)
+        if run is not None:
+            theirs.append(run["particle_steps_per_s"])
+    if not theirs:
+        return None
+    return {"lammps_particle_steps_per_s": max(theirs),
+            "equivalent_particle_steps_per_s": max(ours),
+            "equivalent_contacts_per_particle": equivalent.coordination()}
+
+
+def measure_engine(engine: Engine, steps: int) -> float:
+    """Particle-steps per second of ``steps`` unobserved steps (one observed last) of
+    ``engine``."""
+    t0 = time.perf_counter()
+    engine.advance(steps - 1, observe=False)
+    engine.advance(1, observe=True)
+    return engine.state.count * steps / (time.perf_counter() - t0)
 
 
 def main(argv=None):
@@ -230,8 +342,9 @@ def main(argv=None):
                         help="area fraction of the packing [-]")
     parser.add_argument("--seed", type=integer(0), default=0,
                         help="packing seed (default: 0)")
-    parser.add_argument("--warmup", type=integer(0), default=200,
-                        help="untimed steps before the timing")
+    parser.add_argument("--warmup", type=integer(0), default=None,
+                        help="untimed steps before the timing (default: "
+                             + ", ".join(f"{k} {v}" for k, v in DEFAULT_WARMUP.items()) + ")")
     parser.add_argument("--repeat", type=integer(1, 1000), default=3,
                         help="timed repetitions (best reported, median too)")
     parser.add_argument("--lammps", action="store_true", help="also time LAMMPS, same packing")
@@ -241,29 +354,53 @@ def main(argv=None):
                              "periodic cell of the kc = 8e8 law, servo and sampling on")
     parser.add_argument("--sample-every", type=integer(1), default=100,
                         help="sheared-cohesive: steps between samples")
+    parser.add_argument("--replicas", type=integer(1, 1024), default=1,
+                        help="sheared-cohesive: independent cells (seeds seed, seed + 1, ...) "
+                             "run as an ensemble on --threads worker threads")
     parser.add_argument("--effect-table", action="store_true",
                         help="also time every effect switched off in turn (a Markdown table)")
     args = parser.parse_args(argv)
+    warmup = DEFAULT_WARMUP[args.workload] if args.warmup is None else args.warmup
     if args.workload == "sheared-cohesive":
-        if args.lammps or args.effect_table:
-            parser.error("--lammps and --effect-table are for --workload free-shear")
-        engine = sheared_cohesive_engine(args.particles, args.seed, args.threads)
-        r = measure_workload(engine, args.steps, args.warmup, args.repeat, args.sample_every)
-        print(f"sheared-cohesive: {r['particles']} discs, slots {r['slots']}, "
-              f"threads = {r['threads']}, dt = {r['dt']:.3e} s")
+        if args.effect_table:
+            parser.error("--effect-table is for --workload free-shear")
+        r = measure_workload(args.particles, args.seed, args.replicas, args.threads,
+                             args.steps, warmup, args.repeat, args.sample_every)
+        engine = r.pop("engine")
+        print(f"sheared-cohesive: {r['particles']} discs x {r['replicas']} replicas, slots "
+              f"{r['slots']}, threads = {r['threads']}, dt = {r['dt']:.3e} s")
         print(f"{r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s (best of "
               f"{r['repeat']}: {r['steps']} steps in {r['seconds']:.3f} s), python_fraction "
               f"{r['python_fraction']:.3f}, {r['contacts_per_particle']:.2f} contacts/particle")
+        if args.threads > 1:
+            print(f"one thread, same replicas, same command: "
+                  f"{r['one_thread_particle_steps_per_s'] / 1e6:.3f} M particle-steps/s; "
+                  f"speedup {r['speedup_vs_one_thread']:.2f}")
+        if args.lammps:
+            lmp = compare_with_lammps(engine, args.steps, 200, args.repeat)
+            if lmp is not None:
+                r.update(lmp)
+                r["ratio"] = r["one_thread_particle_steps_per_s"] / \
+                    lmp["lammps_particle_steps_per_s"]
+                r["equivalent_ratio"] = lmp["equivalent_particle_steps_per_s"] / \
+                    lmp["lammps_particle_steps_per_s"]
+                print(f"LAMMPS gran/hooke/history on the Hooke-equivalent state (1 core): "
+                      f"{lmp['lammps_particle_steps_per_s'] / 1e6:.3f} M particle-steps/s; "
+                      f"ratio (this workload, one thread) {r['ratio']:.2f}; same physics "
+                      f"{lmp['equivalent_particle_steps_per_s'] / 1e6:.3f} M, ratio "
+                      f"{r['equivalent_ratio']:.2f}")
         print(json.dumps(r))
         return
+    if args.replicas != 1:
+        parser.error("--replicas is for --workload sheared-cohesive")
     t0 = time.perf_counter()
     particles, box = random_packing(args.particles, args.phi, seed=args.seed)
     print(f"packing: {args.particles} discs, phi = {args.phi}, box {box.length[0]:.3e} x "
           f"{box.length[1]:.3e} m ({time.perf_counter() - t0:.1f} s)")
     if args.effect_table:
-        print(effect_table(particles, box, args.steps, args.threads, args.warmup, args.repeat))
+        print(effect_table(particles, box, args.steps, args.threads, warmup, args.repeat))
     scene = make_scene(particles, box, args.effects)
-    r = measure(scene, args.steps, args.threads, args.warmup, args.repeat)
+    r = measure(scene, args.steps, args.threads, warmup, args.repeat)
     r.pop("engine")
     print(f"effects: {r['effects']}  dt = {r['dt']:.3e} s  threads = {r['threads']}")
     print(f"first call (compile or cache load + 1 step): {r['first_call_s']:.2f} s")
@@ -272,7 +409,7 @@ def main(argv=None):
           f"{r['median_particle_steps_per_s'] / 1e6:.3f} M), "
           f"{r['contacts_per_particle']:.2f} contacts/particle")
     if args.lammps:
-        runs = [run_lammps(scene, args.steps, args.warmup) for _ in range(max(1, args.repeat))]
+        runs = [run_lammps(scene, args.steps, warmup) for _ in range(max(1, args.repeat))]
         runs = [x for x in runs if x is not None]
         lmp = max(runs, key=lambda x: x["particle_steps_per_s"]) if runs else None
         if lmp is not None:

@@ -17,6 +17,8 @@ force, so the torque limit is mu_r (f_hys + kc delta) a12 / 2 [N m].
 
 from __future__ import annotations
 
+import math
+
 import numba
 
 jit = numba.njit(cache=True, inline="always")
@@ -33,15 +35,19 @@ def coulomb_limit(mu, base):
 
 
 @jit
-def sliding_scale(trial_norm, static_limit, dynamic_limit):
-    """Scale factor for the trial tangential force and whether the contact slides.
+def sliding_scale(trial_squared, static_limit, dynamic_limit):
+    """Scale factor for the trial tangential force and whether the contact slides, from the
+    squared trial norm |f_t*|^2 [N^2] and the limits [N] (>= 0, :func:`coulomb_limit`).
 
-    Sticking (|f_t*| <= static limit): scale 1. Sliding: scale = dynamic_limit / |f_t*|, so the
-    force points along the trial force with magnitude mu_d (f_hys + kc delta).
+    Sticking (|f_t*|^2 <= static limit^2): scale 1, decided without a square root (most
+    contacts of a dense packing stick; the root's latency was the largest single cost of the
+    tangential slot in the step kernel's profile). Sliding: scale = dynamic_limit / |f_t*|, so
+    the force points along the trial force with magnitude mu_d (f_hys + kc delta).
     Returns ``(scale, sliding)``.
     """
-    if trial_norm <= static_limit:
+    if trial_squared <= static_limit * static_limit:
         return 1.0, False
+    trial_norm = math.sqrt(trial_squared)
     if trial_norm <= 0.0:
         return 0.0, True
     return dynamic_limit / trial_norm, True

@@ -14,8 +14,10 @@ docs/physics.md section 8).
    in the test), then the cell shears for ``failure_strain``; the failure stress is
    :func:`micro.scenes.protocol.peak` (a peak if tau falls by ``drop`` after it, else the
    plateau). The points run through any ``concurrent.futures`` executor that is passed (a
-   process pool, ``dask.distributed.Client(...).get_executor()``, ...), else one after another
-   in this process. sigma of a point is the mean measured sigma over the failure window, so the
+   process pool, ``dask.distributed.Client(...).get_executor()``, ...), else as replicas of an
+   ensemble on ``workers`` threads of this process (:mod:`micro.dem.ensemble`: the step kernels
+   release the interpreter lock, so the points advance at the same time; each point's numbers
+   are those it has run alone, bit for bit), one after another for ``workers=1``. sigma of a point is the mean measured sigma over the failure window, so the
    servo's residual error does not bias the locus.
 
 The cells read strain, tau and sigma differently (periodic: gamma, -sigma_xy, sigma_yy; Jenike:
@@ -26,7 +28,7 @@ biaxial: axial strain and the top of the Mohr circle, :mod:`micro.scenes.cell`).
 from __future__ import annotations
 
 import time
-from concurrent.futures import Executor
+from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 from micro.dem.engine import Engine
@@ -142,11 +144,13 @@ def presheared(cell: Cell, **preshear_options) -> Presheared:
 
 
 def yield_test(cell: Cell, shear_sigmas, *, executor: Executor | None = None,
-               failure_strain: float = 0.3, samples: int = 150, smoothing: float = 0.03,
-               drop: float = 0.03, **preshear_options) -> YieldTest:
+               workers: int = 1, failure_strain: float = 0.3, samples: int = 150,
+               smoothing: float = 0.03, drop: float = 0.03, **preshear_options) -> YieldTest:
     """Preshear ``cell`` at its sigma, then one shear point per sigma in ``shear_sigmas``
-    (each < sigma_pre), run through ``executor`` if one is given, else one after another in
-    this process."""
+    (each < sigma_pre), run through ``executor`` if one is given, else on ``workers`` threads
+    of this process (1: one after another; module docstring)."""
+    if not isinstance(workers, int) or workers < 1:
+        raise ParameterError("workers", workers, "an int >= 1")
     sigmas = [positive("shear_sigmas", s) for s in shear_sigmas]
     for value in sigmas:
         if value >= cell.sigma:
@@ -156,7 +160,10 @@ def yield_test(cell: Cell, shear_sigmas, *, executor: Executor | None = None,
     pre = presheared(cell, **preshear_options)
     start = time.perf_counter()
     arguments = [(cell, pre.arrays, s, failure_strain, samples, smoothing, drop) for s in sigmas]
-    if executor is None:
+    if executor is None and workers > 1:
+        with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="replica") as pool:
+            points = tuple(pool.map(lambda a: shear_point(*a), arguments))
+    elif executor is None:
         points = tuple(shear_point(*a) for a in arguments)
     else:
         futures = [executor.submit(shear_point, *a) for a in arguments]

@@ -112,8 +112,10 @@ def test_coulomb_limit_survives_tension_and_sliding_scale():
     # a tensile contact (f_hys < 0) still has friction while f_hys + kc delta > 0
     assert coulomb_limit(0.5, -1e-8 + 8e8 * 1e-16) == pytest.approx(0.5 * (-1e-8 + 8e-8), rel=1e-14, abs=0)
     assert coulomb_limit(0.5, -1e-7 + 8e8 * 1e-16) == 0.0
+    # sliding_scale takes the squared trial norm: |f_t*| = 1 sticks below the limit 2
     assert sliding_scale(1.0, 2.0, 1.5) == (1.0, False)
-    scale, sliding = sliding_scale(4.0, 2.0, 1.5)
+    assert sliding_scale(4.0, 2.0, 1.5) == (1.0, False)      # |f_t*| = 2: on the limit, sticks
+    scale, sliding = sliding_scale(16.0, 2.0, 1.5)           # |f_t*| = 4 slides
     assert sliding and scale * 4.0 == pytest.approx(1.5)
     # spring reset reproduces the capped force: -k xi - gamma v = f
     xi = spring_after_slip(-1.5, 0.2, 10.0, 0.5)

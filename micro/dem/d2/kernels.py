@@ -618,9 +618,11 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
                     height_control(height_servo, position, displacement, obs, box, scalars, n)
         return CODE_DONE, nsteps, -1
 
+    # nogil: a serial kernel releases the GIL, so replicas advanced by Python threads run
+    # concurrently (micro.dem.ensemble)
     if parallel:
-        return numba.njit(cache=True, parallel=True)(step)
-    return numba.njit(cache=True)(step)
+        return numba.njit(cache=True, nogil=True, parallel=True)(step)
+    return numba.njit(cache=True, nogil=True)(step)
 
 
 def step_kernel(slots: Slots, parallel: bool = False):

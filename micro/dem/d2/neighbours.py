@@ -21,7 +21,8 @@ import math
 import numba
 import numpy as np
 
-jit = numba.njit(cache=True)
+#: nogil: rebuilds of replicas in Python threads run concurrently (micro.dem.ensemble)
+jit = numba.njit(cache=True, nogil=True)
 
 
 @numba.njit(inline="always")

@@ -26,8 +26,6 @@ Rolling: the same on xi_r with k_r, gamma_r, mu_r; the torque on i is -a12/2 (n 
 
 from __future__ import annotations
 
-import math
-
 import numba
 
 from micro.contact.friction import coulomb_limit, sliding_scale, spring_after_slip
@@ -67,8 +65,8 @@ def contact_law(delta, nx, ny, rvx, rvy, vrx, vry, a12, m_eff, dmax, xix, xiy, x
                    else 0.0)
         ftx = -k_t * xix - gamma_t * vtx
         fty = -k_t * xiy - gamma_t * vty
-        trial = math.sqrt(ftx * ftx + fty * fty)
-        scale, sliding = sliding_scale(trial, coulomb_limit(law[Law.MU_S], f_coulomb),
+        scale, sliding = sliding_scale(ftx * ftx + fty * fty,
+                                       coulomb_limit(law[Law.MU_S], f_coulomb),
                                        coulomb_limit(law[Law.MU_D], f_coulomb))
         if sliding:
             ftx *= scale
@@ -88,9 +86,8 @@ def contact_law(delta, nx, ny, rvx, rvy, vrx, vry, a12, m_eff, dmax, xix, xiy, x
                    else 0.0)
         frx = -k_r * xrx - gamma_r * vrx
         fry = -k_r * xry - gamma_r * vry
-        trial = math.sqrt(frx * frx + fry * fry)
         limit = coulomb_limit(law[Law.MU_R], f_coulomb)
-        scale, sliding = sliding_scale(trial, limit, limit)
+        scale, sliding = sliding_scale(frx * frx + fry * fry, limit, limit)
         if sliding:
             frx *= scale
             fry *= scale

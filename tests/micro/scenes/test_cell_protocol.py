@@ -7,7 +7,6 @@ the whole module takes a few seconds after compilation.
 """
 
 import pickle
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -124,8 +123,8 @@ def test_the_yield_test_protocol_runs_on_a_jenike_cell():
     small a cell), the lid servo relaxes the packing to each sigma_sh with the ring at rest, and
     each point fails at a finite tau > 0 below 1.5 tau_pre with its measured lid stress near
     the target (within 30 %; measured -14 % and -16 %: the small cell's lid servo lags at this
-    rate). The points are the same run serially, through a thread pool, or from a pickled cell
-    and the state arrays (a process pool's worker)."""
+    rate). The points are the same run serially, on two replica threads (``workers=2``), or
+    from a pickled cell and the state arrays (a process pool's worker)."""
     cell = jenike()
     options = dict(max_strain=1.5, window=0.2, tolerance=0.1, failure_strain=0.2, samples=60)
     result = yield_test(cell, [1e3, 2e3], **options)
@@ -137,7 +136,7 @@ def test_the_yield_test_protocol_runs_on_a_jenike_cell():
         assert 0.0 < point.tau < 1.5 * tau_pre
         assert point.sigma == pytest.approx(point.target_sigma, rel=0.3)
         assert 0.0 <= point.strain <= 0.2
-    threaded = yield_test(cell, [1e3, 2e3], executor=ThreadPoolExecutor(2), **options)
+    threaded = yield_test(cell, [1e3, 2e3], workers=2, **options)
     assert threaded.points == result.points
     arrays = result.preshear_checkpoint[1]
     worker = shear_point(pickle.loads(pickle.dumps(cell)), arrays, 1e3, 0.2, 60, 0.03, 0.03)
