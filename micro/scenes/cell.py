@@ -33,6 +33,11 @@ The biaxial pair (sigma, tau) is the top of the Mohr circle (its centre and radi
 stress on a plane: the yield-test protocol runs on the box, but its points are not a Jenike
 yield locus.
 
+Optional beyond the protocol: ``unload(engine) -> (engine, reverse strain)`` unloads the shear
+stress before the normal stress is reduced (:meth:`micro.scenes.periodic_shear.ShearCell.unload`);
+the replicated shear test (:mod:`micro.scenes.replicated_test`) uses it where a cell has it and
+flags its absence.
+
 Strain is cumulative along one engine: successive :meth:`Cell.shear` calls on the same engine
 continue the same strain axis, so their records concatenate (:meth:`ShearRecord.concatenate`);
 where a cell's strain has no absolute zero in the state (periodic, biaxial) it counts from the

@@ -80,6 +80,26 @@ class ShearCell:
         still.advance(int(positive("steps", steps)))
         return with_normal_stress(still, target, shear_rate=self.shear_rate)
 
+    def unload(self, engine: Engine, *, fraction: float = 0.05, max_strain: float = 0.05,
+               chunk: float = 0.002) -> tuple[Engine, float]:
+        """Unload the shear stress before the normal stress is reduced (as the Jenike and ring
+        shear tests do): shear backwards (rate -gamma_dot) in chunks of ``chunk`` strain until
+        tau = -sigma_xy <= ``fraction`` of its value at the start, at most ``max_strain``;
+        returns (an engine at the cell's forward rate continuing that state, the reverse strain
+        it took). The height servo stays on at the engine's target."""
+        target = engine.scene.lees_edwards.normal_stress
+        engine.advance(1, observe=True)
+        start = float(-engine.stress()[0, 1])
+        back = with_normal_stress(engine, target, shear_rate=-self.shear_rate)
+        steps = max(int(round(chunk / (self.shear_rate * back.scene.dt))), 1)
+        reversed_strain = 0.0
+        while reversed_strain < max_strain:
+            back.advance(steps, observe=True)
+            reversed_strain += steps * self.shear_rate * back.scene.dt
+            if -back.stress()[0, 1] <= fraction * start:
+                break
+        return with_normal_stress(back, target, shear_rate=self.shear_rate), reversed_strain
+
     def shear(self, engine: Engine, strain: float, samples: int) -> ShearRecord:
         """Shear ``engine`` (at its rate, > 0) by a further ``strain``: max(round(strain /
         (gamma_dot dt)), samples) steps, sampled every 1 / samples of them."""

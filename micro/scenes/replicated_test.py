@@ -1,0 +1,278 @@
+"""The replicated shear test: a yield locus as a measurement (docs/physics.md section 8,
+"The replicated shear test").
+
+For each preparation (one cell per independent packing):
+
+1. **Preshear to a critical state**: shear in chunks of ``chunk_strain`` until
+   :func:`micro.scenes.protocol.critical_state` accepts tau and the cell height over the last
+   ``critical_window`` of strain (after at least ``min_strain``, with at least ``min_blocks``
+   independent blocks), at most ``max_strain``. Defaults: a 1.0 strain window and 5 blocks
+   (measured on 100-disc kc = 8e8 cells at I = 1e-2: tau_int about 0.025 strain for tau and
+   0.04 for the height, so a 0.5 window holds only 3-5 blocks of 4 tau_int).
+2. **Snapshots**: the state at detection and after every further ``snapshot_spacing`` of
+   steady shear, ``snapshots`` in all; tau_pre and sigma_pre are the means of the whole steady
+   record (the critical window plus the snapshot stretch), with block standard errors
+   (:func:`micro.scenes.series_statistics.trend`).
+3. **Points** from every snapshot, at every target sigma of ``shear_sigmas`` and at the
+   **control** sigma_sh = sigma_pre, each through the same steps: unload the shear stress
+   (:meth:`ShearCell.unload <micro.scenes.periodic_shear.ShearCell.unload>`: reversed shear
+   until tau is about 0; a cell without that method is flagged), aim the normal stress at
+   sigma_sh and hold the cell still for ``relax_contacts`` contact times, then shear for
+   ``failure_strain``. The curves of one sigma (all preparations and snapshots) share a strain
+   grid.
+4. **Failure stress**: the mean of tau over ``failure_window`` (strain after the start of the
+   shear at sigma_sh, fixed in advance), per curve, then over the curves
+   (:func:`micro.scenes.failure_statistics.window_failure`; the bias table of the estimators is
+   in docs/physics.md); sigma of a point is the mean measured sigma over the same window. The
+   interval of a point is the t interval of the per-curve values over the preparations'
+   means when there are >= 2 preparations, else over the snapshots (snapshots of one
+   preparation are correlated: say so with one preparation).
+5. **Checks, as flags** (strings; a physical outcome, never an exception): the control's
+   interval does not contain tau_pre (the estimator or the protocol is biased); the preshear
+   point lies more than 2 combined standard errors off the line through the points (either
+   side); tau was not unloaded; a point at sigma_sh < sigma_pre lies above tau_pre.
+
+The locus itself is :func:`homogenize.yield_locus.evaluate` of the result's points with
+``replicates`` (per point an array (preparations, snapshots) of per-curve values:
+:meth:`ReplicatedTest.replicates`), which gives the hierarchical bootstrap intervals.
+
+The shear runs of all snapshots and sigmas run on ``workers`` threads
+(:mod:`micro.dem.ensemble`: the step kernels release the interpreter lock); each run's numbers
+are those it gives alone.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import stats
+
+from micro.scenes.cell import Cell, ShearRecord
+from micro.scenes.failure_statistics import window_failure
+from micro.scenes.protocol import CriticalState, critical_state
+from micro.scenes.series_statistics import trend
+from micro.validation import ParameterError, positive
+
+
+@dataclass(frozen=True)
+class ReplicatedPoint:
+    """One point of a replicated test: target and measured sigma [Pa], the failure stress tau
+    [Pa] (window mean over all curves), its standard error and 95 % interval (module
+    docstring, step 4), the per-curve values (preparations, snapshots) [Pa] and whether it is
+    the control at sigma_pre."""
+
+    target_sigma: float
+    sigma: float
+    tau: float
+    tau_error: float
+    tau_interval: tuple[float, float]
+    values: np.ndarray = field(repr=False)
+    control: bool = False
+
+    @property
+    def n(self) -> int:
+        return int(self.values.size)
+
+
+@dataclass(frozen=True)
+class ReplicatedTest:
+    """The result: sigma_pre, tau_pre [Pa] with tau_pre's standard error, the critical-state
+    detection per preparation, the points (shear points, then the control), the flags, the
+    ensemble curves per target sigma ({sigma: (strain grid, curves (n, samples))}), the
+    reverse strains of the unloading, and the wall time [s]."""
+
+    sigma_pre: float
+    tau_pre: float
+    tau_pre_error: float
+    critical: tuple[CriticalState, ...]
+    points: tuple[ReplicatedPoint, ...]
+    control: ReplicatedPoint
+    flags: tuple[str, ...]
+    curves: dict = field(repr=False)
+    unload_strains: tuple[float, ...] = ()
+    seconds: float = 0.0
+
+    @property
+    def shear_points(self) -> list[tuple[float, float]]:
+        return [(p.sigma, p.tau) for p in self.points]
+
+    def replicates(self) -> list[np.ndarray]:
+        """Per shear point the per-curve values, shape (preparations, snapshots), for
+        ``homogenize.yield_locus.evaluate(..., replicates=...)``."""
+        return [p.values for p in self.points]
+
+
+def _preshear(cell: Cell, *, max_strain, chunk_strain, samples_per_chunk, critical_window,
+              min_strain, min_blocks, snapshots, snapshot_spacing):
+    engine = cell.engine()
+    records: list[ShearRecord] = []
+    strain = 0.0
+    while True:
+        records.append(cell.shear(engine, chunk_strain, samples_per_chunk))
+        strain += chunk_strain
+        record = ShearRecord.concatenate(records)
+        state = critical_state(record.strain - record.strain[0], record.tau, record.height,
+                               window=critical_window, min_strain=min_strain,
+                               min_blocks=min_blocks)
+        if state.reached:
+            break
+        if strain >= max_strain:
+            raise ParameterError("max_strain", max_strain,
+                                 f"large enough to reach a critical state ({state.reason} "
+                                 f"after strain {strain:.3g})")
+    start = record.strain[-1] - critical_window
+    arrays = [engine.state.arrays()]
+    for _ in range(snapshots - 1):
+        records.append(cell.shear(engine, snapshot_spacing,
+                                  max(int(samples_per_chunk * snapshot_spacing
+                                          / chunk_strain), 4)))
+        arrays.append(engine.state.arrays())
+    record = ShearRecord.concatenate(records)
+    steady = record.strain >= start
+    return state, arrays, record.strain[steady], record.tau[steady], record.sigma[steady]
+
+
+def _shear_run(cell, arrays, sigma, failure_strain, samples, relax_contacts):
+    engine = cell.engine(arrays)
+    unload = getattr(cell, "unload", None)
+    reversed_strain = math.nan
+    if unload is not None:
+        engine, reversed_strain = unload(engine)
+    engine = cell.with_normal_stress(engine, sigma)
+    engine = cell.consolidate(engine, int(relax_contacts * cell.scene.steps_per_contact))
+    record = cell.shear(engine, failure_strain, samples)
+    return record.strain - record.strain[0], record.tau, record.sigma, reversed_strain
+
+
+def _interval(values: np.ndarray) -> tuple[float, float, tuple[float, float]]:
+    """Mean, standard error and 95 % t interval of a (preparations, snapshots) array: over
+    the preparations' means if there are >= 2 preparations, else over the snapshots."""
+    units = values.mean(axis=1) if values.shape[0] >= 2 else values[0]
+    mean = float(values.mean())
+    if units.size < 2:
+        return mean, math.nan, (math.nan, math.nan)
+    error = float(units.std(ddof=1) / math.sqrt(units.size))
+    t = float(stats.t.ppf(0.975, units.size - 1))
+    return mean, error, (mean - t * error, mean + t * error)
+
+
+def replicated_yield_test(cells, shear_sigmas, *, snapshots: int = 4,
+                          snapshot_spacing: float = 0.2, failure_strain: float = 0.15,
+                          failure_window=(0.03, 0.12), samples: int = 60,
+                          relax_contacts: float = 100.0, max_strain: float = 4.0,
+                          chunk_strain: float = 0.1, samples_per_chunk: int = 50,
+                          critical_window: float = 1.0, min_strain: float = 1.0,
+                          min_blocks: int = 5, workers: int = 1) -> ReplicatedTest:
+    """The replicated shear test on ``cells`` (one cell per preparation, or one cell), each
+    presheared at its sigma (all equal), at the targets ``shear_sigmas`` (< sigma_pre) plus the
+    control (module docstring)."""
+    start_time = time.perf_counter()
+    cells = list(cells) if isinstance(cells, (list, tuple)) else [cells]
+    if not cells:
+        raise ParameterError("cells", cells, "at least one cell")
+    sigma_pre_target = cells[0].sigma
+    if any(c.sigma != sigma_pre_target for c in cells):
+        raise ParameterError("cells", [c.sigma for c in cells],
+                             "cells of one preshear stress (their sigma)")
+    sigmas = [positive("shear_sigmas", s) for s in shear_sigmas]
+    for value in sigmas:
+        if value >= sigma_pre_target:
+            raise ParameterError("shear_sigmas", value,
+                                 f"< sigma_pre = {sigma_pre_target:g} Pa")
+    if not isinstance(snapshots, int) or snapshots < 1:
+        raise ParameterError("snapshots", snapshots, "an int >= 1")
+    a, b = (float(v) for v in failure_window)
+    if not 0.0 <= a < b <= failure_strain:
+        raise ParameterError("failure_window", failure_window,
+                             f"(a, b) with 0 <= a < b <= failure_strain = {failure_strain:g}")
+    if not isinstance(workers, int) or workers < 1:
+        raise ParameterError("workers", workers, "an int >= 1")
+
+    critical, checkpoints, steady_tau, steady_sigma = [], [], [], []
+    for cell in cells:
+        state, arrays, strain, tau, sigma = _preshear(
+            cell, max_strain=max_strain, chunk_strain=chunk_strain,
+            samples_per_chunk=samples_per_chunk, critical_window=critical_window,
+            min_strain=min_strain, min_blocks=min_blocks, snapshots=snapshots,
+            snapshot_spacing=snapshot_spacing)
+        critical.append(state)
+        checkpoints.append(arrays)
+        steady_tau.append(trend(strain, tau))
+        steady_sigma.append(float(sigma.mean()))
+    sigma_pre = float(np.mean(steady_sigma))
+    tau_pre = float(np.mean([line.mean for line in steady_tau]))
+    tau_pre_error = float(math.sqrt(sum(line.mean_error ** 2 for line in steady_tau))
+                          / len(steady_tau))
+
+    targets = sigmas + [sigma_pre_target]
+    tasks = [(cells[p], checkpoints[p][k], s, failure_strain, samples, relax_contacts)
+             for s in targets for p in range(len(cells)) for k in range(snapshots)]
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="replica") as pool:
+            runs = list(pool.map(lambda task: _shear_run(*task), tasks))
+    else:
+        runs = [_shear_run(*task) for task in tasks]
+
+    per_sigma = len(cells) * snapshots
+    points, curves, flags = [], {}, []
+    unload_strains = tuple(run[3] for run in runs)
+    for index, target in enumerate(targets):
+        group = runs[index * per_sigma:(index + 1) * per_sigma]
+        grid = group[0][0]
+        taus = np.array([np.interp(grid, r[0], r[1]) for r in group])
+        sig = np.array([np.interp(grid, r[0], r[2]) for r in group])
+        estimate = window_failure(grid, taus, (a, b))
+        inside = (grid >= a) & (grid <= b)
+        values = estimate.per_replicate.reshape(len(cells), snapshots)
+        mean, error, interval = _interval(values)
+        control = index == len(targets) - 1
+        point = ReplicatedPoint(target_sigma=float(target), sigma=float(sig[:, inside].mean()),
+                                tau=mean, tau_error=error, tau_interval=interval,
+                                values=values, control=control)
+        curves[float(target)] = (grid, taus)
+        if control:
+            control_point = point
+        else:
+            points.append(point)
+
+    if any(math.isnan(s) for s in unload_strains):
+        flags.append("tau not unloaded before the normal stress was reduced (the cell has no "
+                     "unload step)")
+    lo, hi = control_point.tau_interval
+    if not lo <= tau_pre <= hi:
+        flags.append(f"control point misses tau_pre: {control_point.tau:.4g} Pa, interval "
+                     f"[{lo:.4g}, {hi:.4g}], tau_pre {tau_pre:.4g} Pa")
+    for point in points:
+        if point.tau > tau_pre:
+            flags.append(f"point at sigma = {point.sigma:.4g} Pa above tau_pre "
+                         f"({point.tau:.4g} > {tau_pre:.4g} Pa)")
+    if len(points) >= 2 and all(p.tau_error > 0 for p in points):
+        x = np.array([p.sigma for p in points])
+        y = np.array([p.tau for p in points])
+        w = 1.0 / np.array([p.tau_error for p in points])
+        if len(points) >= 3:
+            coefficients, covariance = np.polyfit(x, y, 1, w=w, cov="unscaled")
+        else:
+            coefficients = np.polyfit(x, y, 1, w=w)
+            design = np.vstack([x, np.ones_like(x)]).T * w[:, None]
+            covariance = np.linalg.inv(design.T @ design)
+        predicted = coefficients[0] * sigma_pre + coefficients[1]
+        gradient = np.array([sigma_pre, 1.0])
+        spread = math.sqrt(float(gradient @ covariance @ gradient) + tau_pre_error ** 2)
+        z = (tau_pre - predicted) / spread
+        if abs(z) > 2.0:
+            side = "above" if z > 0 else "below"
+            flags.append(f"preshear point {abs(z):.1f} standard errors {side} the line through "
+                         f"the points")
+    if len(cells) == 1 and snapshots > 1:
+        flags.append("one preparation: the intervals are over snapshots of one packing, which "
+                     "are correlated (too narrow)")
+    return ReplicatedTest(sigma_pre=sigma_pre, tau_pre=tau_pre, tau_pre_error=tau_pre_error,
+                          critical=tuple(critical), points=tuple(points),
+                          control=control_point, flags=tuple(flags), curves=curves,
+                          unload_strains=unload_strains,
+                          seconds=time.perf_counter() - start_time)
