@@ -37,6 +37,7 @@ from micro.cli import CommandParser, integer, real, run
 from micro.contact import ContactModel, RollingParameters, table1_preset
 from micro.contact.groups import shear_rate_for
 from micro.dem.engine import Engine
+from micro.dem.lammps import write_lammps_data
 from micro.dem.packing import random_packing
 from micro.dem.scene import Effects, LeesEdwards, Scene
 
@@ -110,8 +111,8 @@ def run_lammps(scene: Scene, steps: int, warmup: int, state=None) -> dict | None
     """Time LAMMPS ``gran/hooke/history`` (one core, ``bench_lammps.in``) on the packing of
     ``scene`` or, with ``state`` (a :class:`~micro.dem.state.State` of a Lees-Edwards scene), on
     that state: its positions, velocities and spins, its box, and its Lees-Edwards offset as the
-    tilt xy of LAMMPS' triclinic box (wrapped to [-L_x/2, L_x/2], the image across y shifted by
-    xy as the Lees-Edwards image is). None without LAMMPS."""
+    tilt xy of LAMMPS' triclinic box (:func:`micro.dem.lammps.write_lammps_data`). None without
+    LAMMPS."""
     exe = shutil.which("lmp") or shutil.which("lmp_serial")
     if exe is None:
         print("LAMMPS not found (apt-get install lammps): skipped", file=sys.stderr)
@@ -120,33 +121,10 @@ def run_lammps(scene: Scene, steps: int, warmup: int, state=None) -> dict | None
     model = scene.kernel_contact
     n = p.count
     m_typ = float(np.median(p.mass)) / 2.0
-    if state is None:
-        lo, hi, tilt = scene.box.lower, scene.box.upper, 0.0
-        position, velocity, omega = p.position, None, None
-    else:
-        lo = (float(state.box[0]), float(state.box[1]))
-        hi = (lo[0] + float(state.box[2]), lo[1] + float(state.box[3]))
-        tilt = float(state.box[6])
-        if tilt > 0.5 * state.box[2]:
-            tilt -= float(state.box[2])
-        position, velocity = state.position, state.velocity
-        omega = state.omega[:, 0] if state.omega is not None else np.zeros(n)
     template = open(os.path.join(os.path.dirname(__file__), "dem", "bench_lammps.in")).read()
     with tempfile.TemporaryDirectory() as tmp:
         data = os.path.join(tmp, "packing.data")
-        with open(data, "w") as f:
-            f.write(f"micro.bench packing\n\n{n} atoms\n1 atom types\n\n"
-                    f"{lo[0]:.17g} {hi[0]:.17g} xlo xhi\n{lo[1]:.17g} {hi[1]:.17g} ylo yhi\n"
-                    f"-5e-7 5e-7 zlo zhi\n{tilt:.17g} 0 0 xy xz yz\n\nAtoms # sphere\n\n")
-            # 2D: LAMMPS sphere density is mass per area -> rho L_z gives m = rho pi r^2 L_z
-            for k in range(n):
-                f.write(f"{k + 1} 1 {2 * p.radius[k]:.17g} {p.density * p.thickness:.17g} "
-                        f"{position[k, 0]:.17g} {position[k, 1]:.17g} 0\n")
-            if velocity is not None:
-                f.write("\nVelocities\n\n")
-                for k in range(n):
-                    f.write(f"{k + 1} {velocity[k, 0]:.17g} {velocity[k, 1]:.17g} 0 0 0 "
-                            f"{omega[k]:.17g}\n")
+        write_lammps_data(data, scene, state, title="micro.bench packing")
         zeta_n = model.normal.damping_ratio
         zeta_t = model.friction.damping_ratio
         # gran/hooke/history damping is mass-normalised: F = m_eff gamma v

@@ -3,7 +3,8 @@
 Layout::
 
     /                attrs: scene (JSON), provenance (JSON: package and numba versions,
-                     effects, dt, threads), dimensionless_groups (JSON: inertial number,
+                     effects, dt, steps per contact time, threads),
+                     dimensionless_groups (JSON: inertial number,
                      stiffness number, granular and gravity Bond numbers, largest overlap over
                      diameter, at the checkpoint), failure (JSON, only after a divergence)
     /series/<name>   1-D time series (step, time, energies, coordination, stresses, walls)
@@ -38,7 +39,8 @@ def provenance(engine) -> dict:
             "numba_version": numba.__version__, "numpy_version": np.__version__,
             "effects": engine.scene.effects.key, "contact_model": engine.scene.contact.key,
             "dt": engine.scene.dt, "threads": engine.threads,
-            "critical_time_step": engine.scene.critical_time_step}
+            "critical_time_step": engine.scene.critical_time_step,
+            "steps_per_contact": engine.scene.steps_per_contact}
 
 
 class RunFile:

@@ -423,6 +423,11 @@ class LeesEdwards:
     g_i = g/4, against 1.07 +- 0.04 and 1.023 +- 0.006 proportional only. The affine move per
     control step is capped at 0.01 mean diameters. Positions move affinely (velocities keep their
     fluctuations); the Lees-Edwards velocity follows the new height.
+
+    ``offset`` [m]: the initial x shift of the image row above the cell (wrapped into
+    [0, L_x)); a packing taken from a sheared run of another code (its triclinic tilt xy,
+    :func:`micro.dem.lammps.read_lammps_data`) starts without spurious overlaps across the
+    boundary.
     """
 
     shear_rate: float
@@ -430,9 +435,11 @@ class LeesEdwards:
     relaxation_contacts: float = 0.2
     control_interval: int = 5
     integral_gain: float | None = 0.0
+    offset: float = 0.0
 
     def __post_init__(self):
         finite("shear_rate", self.shear_rate)
+        finite("offset", self.offset)
         if self.integral_gain is not None:
             in_range("integral_gain", self.integral_gain, 0.0, 1.0)
         if self.normal_stress is not None:
@@ -526,6 +533,9 @@ class Scene:
         None takes critical_time_step / 1 (t_c / steps_per_contact); a larger dt raises
         TimeStepError unless ``force_dt``.
     steps_per_contact : float
+        N_c of the stable-step rule dt <= t_c / N_c (default 50); a smaller N_c (e.g. 44 to
+        match a peer code) is allowed with an :class:`AuditWarning` and recorded in the run
+        file's provenance.
     skin : float or None [m]
         Verlet skin; default 0.1 mean diameter.
     explode_fraction : float
@@ -592,6 +602,14 @@ class Scene:
             raise ParameterError("gravity", self.gravity, "a 2-vector [m/s^2]")
         object.__setattr__(self, "gravity", tuple(float(c) for c in g))
         positive("steps_per_contact", self.steps_per_contact)
+        if self.steps_per_contact < DEFAULT_STEPS_PER_CONTACT:
+            # an explicit, coarser step (e.g. a peer code's t_c / 44): allowed, said, recorded
+            # (the run file's provenance holds steps_per_contact)
+            warnings.warn(AuditWarning(
+                f"steps_per_contact = {self.steps_per_contact:g} < {DEFAULT_STEPS_PER_CONTACT}: "
+                f"dt = t_c / {self.steps_per_contact:g} is coarser than the stable-step rule "
+                "(chosen explicitly; the restitution and energy errors grow, docs/physics.md "
+                "section 6)"), stacklevel=3)
         in_range("explode_fraction", self.explode_fraction, 0.0, 1.0, low_open=True)
         d = self.particles.mean_diameter
         skin = 0.1 * d if self.skin is None else positive("skin", self.skin)

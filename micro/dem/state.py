@@ -110,8 +110,9 @@ class State:
         box = scene.box
         le = scene.lees_edwards
         ly = float(box.length[1])
+        offset = 0.0 if le is None else float(np.mod(le.offset, box.length[0]))
         self.box = np.array([box.lower[0], box.lower[1], box.length[0], box.length[1],
-                             float(box.periodic[0]), float(box.periodic[1]), 0.0,
+                             float(box.periodic[0]), float(box.periodic[1]), offset,
                              0.0 if le is None else le.shear_rate * ly])
         self.scalars = np.array([0.0, scene.dt, 0.0, scene.skin, scene.explode_fraction, 0.0])
         self.height_servo = height_servo(scene)
@@ -165,12 +166,20 @@ class State:
         return self.position.shape[0]
 
     def wrap(self):
-        """Put positions into the periodic box (initial positions may lie outside)."""
+        """Put positions into the periodic box (initial positions may lie outside); a position
+        moved by k heights across a Lees-Edwards boundary moves by -k offsets in x (and its
+        velocity by -k image velocities), as the image it is."""
         b = self.box
-        for axis in (0, 1):
-            if b[4 + axis]:
-                lo, length = b[axis], b[2 + axis]
-                self.position[:, axis] = lo + np.mod(self.position[:, axis] - lo, length)
+        if b[5]:
+            lo, length = b[1], b[3]
+            k = np.floor((self.position[:, 1] - lo) / length)
+            self.position[:, 1] = lo + np.mod(self.position[:, 1] - lo, length)
+            crossed = k != 0.0
+            self.position[crossed, 0] -= k[crossed] * b[BoxEntry.LE_OFFSET]
+            self.velocity[crossed, 0] -= k[crossed] * b[BoxEntry.LE_VELOCITY]
+        if b[4]:
+            lo, length = b[0], b[2]
+            self.position[:, 0] = lo + np.mod(self.position[:, 0] - lo, length)
 
     def rebuild(self):
         """New Verlet lists; history carried over by key (i n + j, w n + i); displacement and
