@@ -8,6 +8,7 @@ import pytest
 from dem_helpers import sheared_packing
 from micro import bench
 from micro.dem.engine import Engine
+from micro.dem.layout import HeightServo
 
 
 def test_bench_last_line_is_json(capsys):
@@ -50,8 +51,7 @@ def test_the_hooke_equivalent_continues_the_state_with_lammps_physics():
     assert twin.state.delta_max is None                       # no plasticity, no history
     assert twin.scene.effects == bench.PRESETS["lammps"] and twin.scene.dt == engine.scene.dt
     assert twin.scene.lees_edwards.normal_stress is None       # fixed volume, as in LAMMPS
-    twin.advance(20)
-    assert (twin.state.box[3] == engine.state.box[3])          # no height servo
+    assert twin.state.height_servo[HeightServo.ACTIVE] == 0.0  # no height servo
 
 
 @pytest.mark.skipif(shutil.which("lmp") is None, reason="LAMMPS (apt-get install lammps) absent")

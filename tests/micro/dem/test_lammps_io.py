@@ -9,8 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from micro.contact import ContactModel
-from micro.contact.parameters import HookeParameters
+from micro.contact import ContactModel, LudingParameters
 from micro.dem.engine import Engine
 from micro.dem.lammps import read_lammps_data, write_lammps_data, write_lammps_dump
 from micro.dem.scene import Effects, LeesEdwards, Scene
@@ -22,13 +21,15 @@ UM = 1e-6
 #: eight_discs.data with gran/hooke kn = 1e5 (units micro: 100 N/m), in micro pressure units
 LAMMPS_PRESSURE = 515.90842747300258
 LAMMPS_STRESS = (550.31968973988944, 481.49716520611582, 159.1510870556607)   # xx, yy, xy
-STATIC = Effects(gravity=False, adhesion=False, plasticity=False, friction=False,
-                 rolling=False, rotation=False, damping=False)
 
 
 def hooke_scene(data, **options):
-    model = ContactModel(HookeParameters(k=100.0, f0=0.0, restitution=1.0), None)
-    return Scene(data.particles, model, data.box, effects=STATIC,
+    """A linear spring of 100 N/m: Luding's law with every effect off (no plasticity, so
+    k1 delta on every contact; no adhesion, damping, friction, rotation) - LAMMPS'
+    gran/hooke with kn = 100 N/m and no damping, the kernel variant of
+    tests/micro/dem/test_conservation.py."""
+    model = ContactModel(LudingParameters(k1=100.0, k2=100.0, kc=0.0))
+    return Scene(data.particles, model, data.box, effects=Effects.all_off(),
                  lees_edwards=LeesEdwards(0.0, offset=data.offset), **options)
 
 

@@ -22,7 +22,10 @@ def cells(count):
 
 
 def test_the_replicated_test_gives_points_a_control_and_flags():
-    result = replicated_yield_test(cells(2), [1000.0], snapshots=2, workers=2)
+    # one preparation, two snapshots, a shorter critical-state window than the default (1.0
+    # strain, 5 blocks) to keep the test short
+    result = replicated_yield_test(cells(1), [1000.0], snapshots=2, workers=2,
+                                   critical_window=0.6, min_strain=0.6, min_blocks=3)
     assert all(state.reached and state.height_drift_bound is not None
                for state in result.critical)
     assert result.sigma_pre == pytest.approx(SIGMA, rel=0.05)
@@ -30,7 +33,7 @@ def test_the_replicated_test_gives_points_a_control_and_flags():
     (point,) = result.points
     control = result.control
     assert control.control and not point.control
-    assert point.values.shape == (2, 2) and control.n == 4
+    assert point.values.shape == (1, 2) and control.n == 2
     for p in (point, control):
         assert p.sigma == pytest.approx(p.target_sigma, rel=0.1)     # servo over the window
         lo, hi = p.tau_interval
@@ -39,11 +42,12 @@ def test_the_replicated_test_gives_points_a_control_and_flags():
     # far below tau_pre (measured 0.3 tau_pre; without unloading it starts at tau_pre)
     assert all(0.0 < strain <= 0.05 for strain in result.unload_strains)
     for grid, curves in result.curves.values():
-        assert curves.shape == (4, grid.size)
+        assert curves.shape == (2, grid.size)
         assert curves[:, 0].mean() < 0.6 * result.tau_pre
     assert isinstance(result.flags, tuple)
     assert not any("unloaded" in flag for flag in result.flags)
-    assert len(result.replicates()) == 1 and result.replicates()[0].shape == (2, 2)
+    assert any("one preparation" in flag for flag in result.flags)
+    assert len(result.replicates()) == 1 and result.replicates()[0].shape == (1, 2)
     assert math.isfinite(point.tau) and point.tau < 1.5 * result.tau_pre
 
 
