@@ -118,7 +118,8 @@ class State:
         self.height_servo = height_servo(scene)
         self.counters = np.zeros(1, dtype=np.int64)
         self.law = scene.law_vector()
-        self.gravity = np.array(scene.gravity) if eff.gravity else None
+        # always a vector (zero when gravity is off): one kernel variant for both
+        self.gravity = np.array(scene.gravity, dtype=float) if eff.gravity else np.zeros(2)
         walls = scene.walls
         nw = len(walls)
         self.wall_normal = np.array([w.normal for w in walls], dtype=float).reshape(nw, 2)

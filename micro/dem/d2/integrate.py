@@ -29,17 +29,14 @@ inline = numba.njit(inline="always")
 def kick_range(lo, hi, half_dt, velocity, force, inv_mass, gravity, omega, torque, inv_inertia):
     """Half kick of particles lo..hi-1: v += dt/2 (F/m + g), omega += dt/2 T / I.
 
-    ``gravity`` None (effect off) leaves no gravity term; ``omega`` None no rotation."""
-    if gravity is not None:
-        gx = gravity[0]
-        gy = gravity[1]
-        for i in range(lo, hi):
-            velocity[i, 0] += half_dt * (force[i, 0] * inv_mass[i] + gx)
-            velocity[i, 1] += half_dt * (force[i, 1] * inv_mass[i] + gy)
-    else:
-        for i in range(lo, hi):
-            velocity[i, 0] += half_dt * (force[i, 0] * inv_mass[i])
-            velocity[i, 1] += half_dt * (force[i, 1] * inv_mass[i])
+    ``gravity`` is always a 2-vector [m/s^2], zero when the effect is off (one compiled
+    variant for both: docs/dem.md, "Conventions and rules"; F/m + 0 is F/m exactly);
+    ``omega`` None: no rotation."""
+    gx = gravity[0]
+    gy = gravity[1]
+    for i in range(lo, hi):
+        velocity[i, 0] += half_dt * (force[i, 0] * inv_mass[i] + gx)
+        velocity[i, 1] += half_dt * (force[i, 1] * inv_mass[i] + gy)
     if omega is not None:
         for i in range(lo, hi):
             omega[i, 0] += half_dt * torque[i, 0] * inv_inertia[i]
@@ -106,17 +103,11 @@ def kick_kick_drift_range(lo, hi, half_dt, dt, position, velocity, force, inv_ma
     Returns (max |displacement|^2, exploding particle or -1)."""
     max_disp2 = 0.0
     bad = -1
-    gx = 0.0
-    gy = 0.0
-    if gravity is not None:
-        gx = gravity[0]
-        gy = gravity[1]
+    gx = gravity[0]
+    gy = gravity[1]
     for i in range(lo, hi):
         for a in range(2):
-            if gravity is not None:
-                acc = force[i, a] * inv_mass[i] + (gx if a == 0 else gy)
-            else:
-                acc = force[i, a] * inv_mass[i]
+            acc = force[i, a] * inv_mass[i] + (gx if a == 0 else gy)
             v = velocity[i, a] + half_dt * acc
             velocity[i, a] = v + half_dt * acc
             force[i, a] = 0.0

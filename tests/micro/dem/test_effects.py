@@ -87,9 +87,9 @@ def test_effect_off_leaves_no_state_arrays():
     engine = _run(Effects.all_off(), BASE, (0.0, 0.0), steps=10)
     s = engine.state
     for name in ("delta_max", "spring", "rolling_spring", "omega", "torque", "angle",
-                 "inv_inertia", "gravity", "wall_delta_max", "wall_spring",
-                 "wall_rolling_spring"):
+                 "inv_inertia", "wall_delta_max", "wall_spring", "wall_rolling_spring"):
         assert getattr(s, name) is None, name
+    assert np.all(s.gravity == 0.0)   # gravity off: a zero vector (docs/dem.md), no variant
     assert engine._tbuf is None
     off = [Law.NORMAL_2, Law.F0, Law.ZETA_N, Law.K_T, Law.MU_S, Law.MU_D, Law.ZETA_T, Law.K_R,
            Law.MU_R, Law.ZETA_R]
