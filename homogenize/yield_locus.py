@@ -56,6 +56,15 @@ starts at 0 and ffc's ends at inf.
   (0, 90) deg are dropped from sigma_c, sigma_1 and ffc and counted in ``interval_method``;
   c and phi_lin use every resample. The point estimate always uses ``shear_points`` as given
   (pass the replicate means there).
+* with ``common_seeds``: the rows of every point's 2-D array are the same seeds (e.g. the
+  points of one yield test sheared from the same packings; ``preshear_replicates`` then holds
+  one tau_pre per seed). A packing's offset moves all its points together (a common-mode
+  error that shifts c and is invisible in the scatter about the line). The seeds are drawn
+  once per resample for every point and for tau_pre (then windows within each drawn seed, per
+  point), and se(q) = sqrt(grad q^T Cov grad q) with Cov the covariance of the point means
+  over the drawn seeds (cov of the seed means / n_seeds), so the correlation between points
+  enters both the resampled statistics and the pivots. Coverage against a known truth with a
+  seed offset as large as the window scatter: docs/homogenize.md "Bootstrap intervals".
 
 Still invalid (``ValueError``): phi_lin outside (0, 90) deg; a negative c with no interval
 (two shear points without replicates: nothing tells it from 0) or with an interval entirely
@@ -351,26 +360,67 @@ def _moments(samples):
     return float(a.mean()), float(a.var(ddof=1) / a.size)
 
 
+def _common_seed_moments(reps, pre, n_boot, rng):
+    """Joint two-level resampling for replicates that share their seeds (rows): one draw of
+    seeds per resample for every point (and for ``pre``, one value per seed), then windows
+    within each drawn seed. Returns the resampled means (m, B) and the covariance of the mean
+    vector (B, m, m) = cov(seed means) / n_seeds, and the same (m,), (m, m) at the data
+    (m = points, + 1 with ``pre``)."""
+    ns = reps[0].shape[0]
+    seeds = rng.integers(0, ns, size=(n_boot, ns))
+    rows, rows0 = [], []
+    for a in reps:
+        windows = rng.integers(0, a.shape[1], size=(n_boot, ns, a.shape[1]))
+        rows.append(a[seeds[:, :, None], windows].mean(axis=2))     # (B, ns)
+        rows0.append(a.mean(axis=1))
+    if pre is not None:
+        rows.append(pre[seeds])
+        rows0.append(pre)
+    drawn, data = np.stack(rows), np.stack(rows0)                   # (m, B, ns), (m, ns)
+    centred = drawn - drawn.mean(axis=2, keepdims=True)
+    cov = np.einsum("ibs,jbs->bij", centred, centred) / ((ns - 1) * ns)
+    return drawn.mean(axis=2), cov, data.mean(axis=1), np.cov(data) / ns
+
+
 def _studentized_intervals(sig, replicates, sp, tp, preshear_replicates, confidence, n_boot, seed,
-                           above=0.0):
+                           above=0.0, common_seeds=False):
     n = sig.size
     if not isinstance(replicates, list | tuple) or len(replicates) != n:
         length = len(replicates) if hasattr(replicates, "__len__") else replicates
         fail("replicates", f"{length} entries", f"one array of tau samples per shear point ({n})")
     reps = [_check_replicates(f"replicates[{k}]", r) for k, r in enumerate(replicates)]
-    pre = (None if preshear_replicates is None
-           else _check_replicates("preshear_replicates", preshear_replicates))
     rng = np.random.default_rng(seed)
-    drawn = [_resample_moments(r, n_boot, rng) for r in reps]
-    taus = np.stack([d[0] for d in drawn])           # (n, B)
-    var = np.stack([d[1] for d in drawn])            # (n, B)
-    mom = [_moments(r) for r in reps]
-    means, var0 = np.array([m[0] for m in mom]), np.array([m[1] for m in mom])
-    if pre is not None:
-        tps, vpre = _resample_moments(pre, n_boot, rng)
-        tp0, vpre0 = _moments(pre)
+    if common_seeds:
+        if any(r.ndim != 2 or r.shape[0] != reps[0].shape[0] for r in reps) or \
+                reps[0].shape[0] < 2:
+            fail("replicates", [r.shape for r in reps],
+                 "2-D arrays (n_seeds >= 2, n_windows) with the same seeds for every point "
+                 "(common_seeds)")
+        pre = None
+        if preshear_replicates is not None:
+            pre = np.asarray(preshear_replicates, dtype=float)
+            if pre.shape != (reps[0].shape[0],) or not np.all(np.isfinite(pre)):
+                fail("preshear_replicates", f"array of shape {pre.shape}",
+                     f"one finite tau_pre per seed ({reps[0].shape[0]},) (common_seeds)")
+        t_all, cov, t0_all, cov0 = _common_seed_moments(reps, pre, n_boot, rng)
+        taus, means = t_all[:n], t0_all[:n]
+        tps, tp0 = (t_all[n], float(t0_all[n])) if pre is not None else (np.full(n_boot, tp), tp)
     else:
-        tps, vpre, tp0, vpre0 = np.full(n_boot, tp), np.zeros(n_boot), tp, 0.0
+        pre = (None if preshear_replicates is None
+               else _check_replicates("preshear_replicates", preshear_replicates))
+        drawn = [_resample_moments(r, n_boot, rng) for r in reps]
+        taus = np.stack([d[0] for d in drawn])           # (n, B)
+        var = [d[1] for d in drawn]
+        mom = [_moments(r) for r in reps]
+        means, var0 = np.array([m[0] for m in mom]), [m[1] for m in mom]
+        if pre is not None:
+            tps, vpre = _resample_moments(pre, n_boot, rng)
+            tp0, vpre0 = _moments(pre)
+            var, var0 = var + [vpre], var0 + [vpre0]
+        else:
+            tps, tp0 = np.full(n_boot, tp), tp
+        cov = np.stack([np.diag(v) for v in np.stack(var, axis=1)])          # (B, m, m)
+        cov0 = np.diag(var0)
     xm = sig - sig.mean()
 
     def statistic(t, tpre):
@@ -380,27 +430,32 @@ def _studentized_intervals(sig, replicates, sp, tp, preshear_replicates, confide
         out["phi_lin"] = b                      # studentised on tan(phi), mapped through atan
         return out
 
-    def with_se(t, tpre, v, vp):
-        """Quantities and their delta-method standard errors, sum_k (dq/dtau_k)^2 v_k."""
+    def with_se(t, tpre, covariance):
+        """Quantities and their delta-method standard errors, sqrt(grad q^T Cov grad q) with
+        the covariance (B, m, m) of the point means (and tau_pre)."""
         q = statistic(t, tpre)
         h = 1e-6 * np.maximum(np.abs(t).max(axis=0), 1e-9 * sp)
-        se2 = {k: np.zeros(t.shape[1]) for k in q}
+        gradient = {key: [] for key in q}
         for k in range(n + (pre is not None)):
             up, dn = t.copy(), t.copy()
             pu, pd = tpre.copy(), tpre.copy()
             if k < n:
                 up[k] += h
                 dn[k] -= h
-                w = v[k]
             else:
-                pu, pd, w = tpre + h, tpre - h, vp
+                pu, pd = tpre + h, tpre - h
             qu, qd = statistic(up, pu), statistic(dn, pd)
             for key in q:
-                se2[key] += ((qu[key] - qd[key]) / (2 * h)) ** 2 * w
-        return q, {k: np.sqrt(x) for k, x in se2.items()}
+                gradient[key].append((qu[key] - qd[key]) / (2 * h))
+        se = {}
+        for key, rows in gradient.items():
+            g = np.stack(rows)                                            # (m, B)
+            with np.errstate(invalid="ignore"):
+                se[key] = np.sqrt(np.einsum("ib,bij,jb->b", g, covariance, g))
+        return q, se
 
-    q_star, se_star = with_se(taus, tps, var, vpre)
-    q0, se0 = with_se(means[:, None], np.array([tp0]), var0[:, None], np.array([vpre0]))
+    q_star, se_star = with_se(taus, tps, cov)
+    q0, se0 = with_se(means[:, None], np.array([tp0]), np.asarray(cov0)[None])
     alpha = 0.5 - confidence / 2
     out = {}
     for key in q_star:
@@ -421,7 +476,9 @@ def _studentized_intervals(sig, replicates, sp, tp, preshear_replicates, confide
     if out["phi_lin"] is not None:
         out["phi_lin"] = tuple(float(np.degrees(np.arctan(x))) for x in out["phi_lin"])
     failed = int(n_boot - np.isfinite(q_star["sigma_1"]).sum())
-    shape = "two-level (seeds, windows)" if any(r.ndim == 2 for r in reps) else "one-level"
+    shape = ("two-level, seeds drawn jointly for every point (common seeds)" if common_seeds
+             else "two-level (seeds, windows)" if any(r.ndim == 2 for r in reps)
+             else "one-level")
     method = (f"studentised bootstrap, {shape}, B = {n_boot}, seed = {seed}, "
               f"{failed} resamples without a valid steady-state circle dropped from sigma_c, "
               f"sigma_1, ffc")
@@ -429,8 +486,9 @@ def _studentized_intervals(sig, replicates, sp, tp, preshear_replicates, confide
 
 
 def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, replicates=None,
-             preshear_replicates=None, confidence: float = 0.95, n_bootstrap: int = 2000,
-             seed: int = 0, above_tolerance: float | None = None) -> YieldLocus:
+             preshear_replicates=None, common_seeds: bool = False, confidence: float = 0.95,
+             n_bootstrap: int = 2000, seed: int = 0,
+             above_tolerance: float | None = None) -> YieldLocus:
     """Evaluate one yield locus (module docstring for the equations and intervals).
 
     Parameters
@@ -440,7 +498,9 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
     dilatancy_angle : optional psi [deg], -90 < psi <= phi_lin, stored on the result
         (used by ``shear_plane`` for the zero-extension reading)
     replicates : optional list (one per shear point) of tau samples [Pa] for bootstrap intervals
-    preshear_replicates : optional tau_pre samples [Pa]
+    preshear_replicates : optional tau_pre samples [Pa] (with ``common_seeds``: one per seed)
+    common_seeds : the replicate arrays are (n_seeds >= 2, n_windows) with the same seeds
+        (e.g. packings) for every point: resample the seeds jointly (module docstring)
     confidence : 0 < confidence < 1; n_bootstrap >= 100; seed : bootstrap RNG seed
     above_tolerance : how far [Pa] the preshear point may lie above the fitted locus and still
         get the stated fallback circle (case ``above_locus_fallback``, see ``mohr``); default:
@@ -488,7 +548,7 @@ def evaluate(preshear, shear_points, *, dilatancy_angle: float | None = None, re
     if replicates is not None:
         intervals, method = _studentized_intervals(sig, replicates, sp, tp, preshear_replicates,
                                                    confidence, int(n_bootstrap), seed,
-                                                   above_tolerance)
+                                                   above_tolerance, common_seeds=common_seeds)
     _check_negative_cohesion(c, intervals["cohesion"])  # c < 0 stands if its interval reaches 0
     circle, case = steady_state_circle(sp, tp, c, phi, above_tolerance=above_tolerance)
     if circle.centre <= 0:

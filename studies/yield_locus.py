@@ -1,31 +1,47 @@
-"""Study: yield loci of the three Table 1 contact laws (the original Figure 5 and Table 1).
+"""Study: yield loci of the Table 1 contact laws as a measurement (the original Figure 5 and
+Table 1), by the replicated shear test.
 
-``python -m studies.yield_locus [--quick] [--out DIR] [--particles N] [--inertial I]
-[--workers N] [--scheduler ADDRESS] [--fresh]`` (options, ranges and exit statuses: ``--help``
-and ``docs/cli.md``)
+``python -m studies.yield_locus [--quick] [--laws hooke,kc2e8,kc8e8] [--particles N]
+[--inertial I] [--preparations P] [--snapshots K] [--kappa-s K] [--seed S] [--workers N]
+[--scheduler ADDRESS] [--fresh] --out DIR`` (options, ranges and exit statuses: ``--help`` and
+``docs/cli.md``)
 
-For each preset (Hooke + constant adhesion; cohesive kc = 2e8; cohesive kc = 8e8 N/m, all with
-f0 = 5 nN, mu = 0.5) one yield locus at the consolidation stress sigma_pre = 3 kPa: a periodic
-simple-shear cell (:mod:`micro.scenes.periodic_shear`; the wall-free reference of the Jenike
-cell) is presheared to steady state and sheared to failure at 0.2, 0.4, 0.6 and 0.8 sigma_pre
-(:mod:`micro.scenes.yield_test`; the runs of :mod:`studies.pipeline.runs`: the three
-preshears, then the twelve points, in parallel through :class:`studies.runner.Runner`, each
-stored in ``OUT/runs`` so that a rerun reuses them), and the locus evaluated by
-:func:`homogenize.yield_locus.evaluate` (phi_lin, cohesion, sigma_c, sigma_1, ffc with t-based
-95 % intervals from the scatter of the four points). Drawn with the steady-state Mohr circles
-against the experimental TiO2 locus (phi_i = 26 deg, tau_c = 3.09 kPa) and the original
-simulation's result for the kc = 8e8 preset (phi_i = 20 deg, tau_c = 1.13 kPa).
+For each law (Hooke + constant adhesion; cohesive kc = 2e8; cohesive kc = 8e8 N/m, all with
+f0 = 5 nN, mu = 0.5, e = 0.5) one yield locus at the consolidation stress sigma_pre = 3 kPa on
+the periodic simple-shear cell (:mod:`micro.scenes.periodic_shear`), by the replicated shear
+test of docs/physics.md section 8 (:mod:`micro.scenes.replicated_test`): P independent
+packings (seeds S, S + 1, ...) presheared to a critical state (tau and height), K snapshots of
+each 0.2 strain apart, and from every snapshot the same steps at 0.2, 0.4, 0.6 and 0.8
+sigma_pre and at the control sigma_sh = sigma_pre: unload tau, reduce sigma, rest, shear 0.15;
+the failure stress is the window mean over strain 0.03-0.12. Every preparation and every curve
+is one stored run (:func:`studies.pipeline.runs.replicated_runs` through
+:class:`studies.runner.Runner`, kept in ``OUT/runs``, so a rerun or an interrupted study
+reuses them). The locus is :func:`homogenize.yield_locus.evaluate` of the points with the
+(packings, snapshots) values as replicates and ``common_seeds`` (the joint hierarchical
+bootstrap: docs/homogenize.md "Bootstrap intervals"); with one packing the snapshots are
+resampled alone and a flag says the intervals are too narrow.
+
+A preshear point up to 3 combined standard errors above the line gets the fallback circle
+(``case``); the replicated test flags it beyond 2 either side; further above, the locus is
+rejected and the row says why (a result, not a crash), as for a run that diverged or reached
+no critical state.
 
 Conventions: 2D discs of thickness L_z = mean diameter (3 um); a stress is a force over
 (length x L_z). The original paper divides by "d_z" without stating it, so absolute stresses
-compare up to that convention. Stiffnesses are scaled to kappa_s = 1e3 and the rate set by the
-inertial number (docs/physics.md section 7; both recorded). Writes ``yield_locus.png``,
-``yield_locus.json`` (table + loci + scaling), ``yield_locus.h5`` (shear records) and
-``yield_locus_<preset>_*.vtu`` (the presheared packing: particles and contact network).
+compare up to that convention: compare tau_c / sigma_pre and phi. Stiffnesses are scaled to
+kappa_s and the rate set by the inertial number (docs/physics.md section 7; both recorded).
+
+Writes ``results.json`` (per law: the keys of :func:`law_result`), ``yield_locus.png`` (loci
+with intervals and Mohr circles against the original's lines), ``shear_curves.png`` (the
+ensemble-mean curves per sigma with their standard errors), ``yield_locus.h5`` (the curves
+and the steady records) and ``yield_locus_<law>_*.vtu`` (the first snapshot of the first
+packing: particles and contact network).
 """
 
 from __future__ import annotations
 
+import argparse
+import math
 import sys
 import time
 
@@ -36,190 +52,271 @@ import numpy as np
 from homogenize.yield_locus import evaluate
 from micro.cli import integer, one_line, real, run
 from micro.contact.presets import DEFAULT_F0, TABLE1
+from micro.dem.engine import Engine
+from micro.dem.scene import Scene
+from micro.dem.state import State
 from micro.dem.vtk import export
-from studies.pipeline.runs import cell_of, preshear_spec, yield_runs
+from studies.pipeline.runs import critical_preshear_spec, replicated_runs
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 
-PRESETS = ("hooke", "cohesive_kc2e8", "cohesive_kc8e8")
+#: the laws by their short names (``--laws``) and their Table 1 presets
+LAWS = {"hooke": "hooke", "kc2e8": "cohesive_kc2e8", "kc8e8": "cohesive_kc8e8"}
 EXPERIMENT = {"phi": 26.0, "cohesion": 3090.0}
 ORIGINAL_KC8E8 = {"phi": 20.0, "cohesion": 1130.0}
 SIGMA_PRE = 3e3
 FRACTIONS = (0.2, 0.4, 0.6, 0.8)
+#: how far above the line through the points the preshear point may lie and still get the
+#: fallback circle, in combined standard errors (module docstring)
+ABOVE_ERRORS = 3.0
 
 
-def preset_spec(name, *, particles, inertial, seed):
-    """The preshear of the Table 1 preset ``name`` (f0 = 5 nN, mu = 0.5, e = 0.5: the law of
-    :func:`micro.contact.table1_preset`) on the periodic cell at sigma_pre."""
-    return preshear_spec(**TABLE1[name], f0=DEFAULT_F0, mu=0.5, particles=particles, seed=seed,
-                         inertial=inertial, sigma_pre=SIGMA_PRE)
+def law_list(text: str) -> list[str]:
+    """An argparse ``type``: a comma-separated list of law names from :data:`LAWS`."""
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    bad = [name for name in names if name not in LAWS]
+    if not names or bad:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed: must be a comma-separated list of {', '.join(LAWS)}")
+    return list(dict.fromkeys(names))
 
 
-def _outcome(test, above):
-    """(locus, None) or (None, why): a failed run or a rejected locus is a result, reported."""
-    failed = next((run["failed"] for run in (test.pre, *test.points) if "failed" in run), None)
-    if failed is not None:
-        return None, failed
+def preparation_specs(law, *, particles, inertial, kappa_s, preparations, snapshots, seed):
+    """The ``critical_preshear`` specs of one law's packings (seeds seed, seed + 1, ...)."""
+    return [critical_preshear_spec(**TABLE1[LAWS[law]], f0=DEFAULT_F0, mu=0.5,
+                                   particles=particles, seed=seed + k, inertial=inertial,
+                                   kappa_s=kappa_s, sigma_pre=SIGMA_PRE, snapshots=snapshots)
+            for k in range(preparations)]
+
+
+def locus_of(test):
+    """(locus, None) or (None, why not): the evaluation of a replicated test (module
+    docstring)."""
+    preparations = test.points[0].values.shape[0]
+    common = preparations >= 2
+    spread = test.preshear_spread
     try:
-        # a preshear point above the fitted locus by up to `above` x tau_pre (the point-to-point
-        # scatter of tau in cells of 100-200 discs) gets the stated fallback circle (case
-        # recorded)
-        return evaluate(test.preshear, test.shear_points,
-                        above_tolerance=above * test.preshear[1]), None
+        return evaluate((test.sigma_pre, test.tau_pre), test.shear_points,
+                        replicates=test.replicates(), common_seeds=common,
+                        preshear_replicates=np.array(test.tau_pre_values) if common else None,
+                        above_tolerance=ABOVE_ERRORS * spread if spread else 0.0), None
     except ValueError as error:         # homogenize's checks: the locus is rejected
         return None, f"locus rejected: {one_line(error)}"
 
 
-def run_presets(runner, *, particles, inertial, seed, failure_strain, above):
-    """{preset: (cell, runs, locus or None, why not or None)}: every preset's preshear, then all
-    shear points, through ``runner``."""
-    specs = [preset_spec(name, particles=particles, inertial=inertial, seed=seed)
-             for name in PRESETS]
-    results = {}
-    for name, spec, test in zip(PRESETS, specs, yield_runs(runner, specs, FRACTIONS,
-                                                          failure_strain)):
-        results[name] = (cell_of(spec.params), test, *_outcome(test, above))
-    return results
+def _ci(interval):
+    return None if interval is None else [float(interval[0]), float(interval[1])]
 
 
-def plot(results, path):
+def law_result(runs, locus, why, *, particles, inertial, kappa_s):
+    """The ``results.json`` entry of one law: its settings, the replicated test (tau_pre, the
+    control, the points with intervals and n, flags, the strain at which the critical state was
+    accepted) and the locus (phi_lin, cohesion, sigma_c, sigma_1, ffc with intervals), or
+    ``failed`` with why; stresses in Pa, angles in degrees."""
+    out = {"particles": particles, "inertial_number": inertial, "kappa_s": kappa_s,
+           "preparations": len(runs.good),
+           "failed_preparations": [p["failed"] for p in runs.preparations if "failed" in p],
+           "wall_seconds": runs.seconds}
+    test = runs.test
+    if test is None:
+        return {**out, "failed": runs.failed}
+    groups = runs.good[0]["dimensionless_groups"]
+    out.update({
+        "replicates_per_point": test.control.n, "sigma_pre": test.sigma_pre,
+        "tau_pre": test.tau_pre, "tau_pre_ci": _ci(test.tau_pre_interval),
+        "control": {"sigma": test.control.sigma, "tau": test.control.tau,
+                    "tau_ci": _ci(test.control.tau_interval)},
+        "points": [{"sigma": p.sigma, "tau": p.tau, "tau_ci": _ci(p.tau_interval), "n": p.n}
+                   for p in test.points],
+        "flags": list(test.flags),
+        "preshear_offset_standard_errors": test.preshear_offset,
+        "steady_strain": float(np.mean([c.strain for c in test.critical])),
+        "steady_strains": [c.strain for c in test.critical],
+        "dimensionless_groups": groups, "scaling": runs.good[0]["scaling"]})
+    if locus is None:
+        return {**out, "failed": why}
+    out.update({
+        "phi_lin": locus.phi_lin, "phi_lin_ci": _ci(locus.phi_lin_interval),
+        "cohesion": locus.cohesion, "cohesion_ci": _ci(locus.cohesion_interval),
+        "sigma_c": locus.sigma_c, "sigma_c_ci": _ci(locus.sigma_c_interval),
+        "sigma_1": locus.sigma_1, "sigma_1_ci": _ci(locus.sigma_1_interval),
+        "ffc": locus.ffc, "ffc_ci": _ci(locus.ffc_interval), "phi_e": locus.phi_e,
+        "mohr_centre": locus.mohr_centre, "mohr_radius": locus.mohr_radius,
+        "flowability": locus.flowability, "cohesion_status": locus.cohesion_status,
+        "case": locus.case, "interval_method": locus.interval_method,
+        "cohesion_over_sigma_pre": locus.cohesion / test.sigma_pre})
+    return out
+
+
+def plot_loci(results, tests, path):
     figure, axis = plt.subplots(figsize=(7.5, 5.2), constrained_layout=True)
     sigma = np.linspace(0, 1.6 * SIGMA_PRE, 100)
-    axis.plot(sigma, EXPERIMENT["cohesion"] + sigma * np.tan(np.radians(EXPERIMENT["phi"])),
-              "k-", lw=1.5, label="experiment TiO2 (phi_i = 26 deg, tau_c = 3.09 kPa)")
-    axis.plot(sigma, ORIGINAL_KC8E8["cohesion"]
-              + sigma * np.tan(np.radians(ORIGINAL_KC8E8["phi"])), "k--", lw=1,
-              label="original simulation, kc = 8e8 (20 deg, 1.13 kPa)")
+    for line, style, label in ((EXPERIMENT, "k-", "experiment TiO2 (26 deg, 3.09 kPa)"),
+                               (ORIGINAL_KC8E8, "k--", "original simulation, kc = 8e8 "
+                                                        "(20 deg, 1.13 kPa)")):
+        axis.plot(sigma, line["cohesion"] + sigma * math.tan(math.radians(line["phi"])), style,
+                  lw=1, label=label)
     angles = np.linspace(0, np.pi, 100)
-    for index, (name, (cell, test, locus, _)) in enumerate(results.items()):
-        color = f"C{index}"
-        if locus is None:
+    for index, (name, row) in enumerate(results.items()):
+        test, color = tests.get(name), f"C{index}"
+        if test is None:
             continue
-        points = np.array(test.shear_points)
-        axis.plot(points[:, 0], points[:, 1], "o", color=color)
-        axis.plot(*test.preshear, "s", color=color, mfc="none", ms=8)
-        axis.plot(sigma, locus.cohesion + sigma * np.tan(np.radians(locus.phi_lin)), "-",
-                  color=color, lw=1,
-                  label=f"{name}: phi_lin = {locus.phi_lin:.1f} deg, c = {locus.cohesion:.0f} Pa")
-        axis.plot(locus.mohr_centre + locus.mohr_radius * np.cos(angles),
-                  locus.mohr_radius * np.sin(angles), ":", color=color, lw=1)
+        for point in (*test.points, test.control):
+            lo, hi = point.tau_interval
+            axis.errorbar(point.sigma, point.tau, yerr=[[point.tau - lo], [hi - point.tau]]
+                          if math.isfinite(lo) else None, fmt="s" if point.control else "o",
+                          color=color, mfc="none" if point.control else color, ms=6, capsize=2)
+        axis.plot(test.sigma_pre, test.tau_pre, "*", color=color, ms=10)
+        if "phi_lin" not in row:
+            continue
+        axis.plot(sigma, row["cohesion"] + sigma * math.tan(math.radians(row["phi_lin"])), "-",
+                  color=color, lw=1, label=f"{name}: phi_lin = {row['phi_lin']:.1f} deg, "
+                                           f"c = {row['cohesion']:.0f} Pa")
+        axis.plot(row["mohr_centre"] + row["mohr_radius"] * np.cos(angles),
+                  row["mohr_radius"] * np.sin(angles), ":", color=color, lw=1)
     axis.set_xlim(0, 1.7 * SIGMA_PRE)
     axis.set_ylim(0, 1.9 * SIGMA_PRE)
     axis.set_aspect("equal", adjustable="box")  # Mohr circles drawn round
     axis.set_xlabel("normal stress sigma [Pa]")
     axis.set_ylabel("shear stress tau [Pa]")
-    axis.set_title("Yield loci at sigma_pre = 3 kPa (squares: preshear; dotted: Mohr circles)",
-                   fontsize=9)
+    axis.set_title("Replicated yield loci at sigma_pre = 3 kPa (star: preshear; open square: "
+                   "control; bars: 95 %; dotted: Mohr circles)", fontsize=8)
     axis.legend(fontsize=7, loc="upper left")
     figure.savefig(path, dpi=130)
     plt.close(figure)
 
 
-def table_rows(results):
-    rows = []
-    for name, (cell, test, locus, why) in results.items():
-        if locus is None:
-            rows.append({"preset": name, "failed": why})
-            continue
-        rows.append({
-            "preset": name, "phi_lin": locus.phi_lin, "phi_lin_interval": locus.phi_lin_interval,
-            "cohesion": locus.cohesion, "cohesion_interval": locus.cohesion_interval,
-            "sigma_c": locus.sigma_c, "sigma_c_interval": locus.sigma_c_interval,
-            "sigma_1": locus.sigma_1, "sigma_1_interval": locus.sigma_1_interval,
-            "ffc": locus.ffc, "ffc_interval": locus.ffc_interval,
-            "flowability": locus.flowability, "phi_e": locus.phi_e, "case": locus.case,
-            "preshear": test.preshear, "shear_points": test.shear_points,
-            "failure_kinds": [p["kind"] for p in test.points],
-            "wall_seconds": test.preshear_seconds + test.points_seconds,
-            "scaling": test.pre["scaling"],
-            "dimensionless_groups": {k: v for k, v in cell.scene.audit(
-                stress=SIGMA_PRE, warn=False).items() if k != "warnings"}})
-    return rows
+def plot_curves(tests, path):
+    figure, axes = plt.subplots(1, max(len(tests), 1), figsize=(4.2 * max(len(tests), 1), 3.6),
+                                constrained_layout=True, squeeze=False)
+    for axis, (name, test) in zip(axes[0], tests.items()):
+        for index, (target, (grid, curves)) in enumerate(sorted(test.curves.items())):
+            mean = curves.mean(axis=0) / test.tau_pre
+            error = (curves.std(axis=0, ddof=1) / math.sqrt(len(curves)) / test.tau_pre
+                     if len(curves) > 1 else np.zeros_like(mean))
+            axis.plot(grid, mean, color=f"C{index}", lw=1,
+                      label=f"sigma_sh = {target / SIGMA_PRE:.1f} sigma_pre (n = {len(curves)})")
+            axis.fill_between(grid, mean - error, mean + error, color=f"C{index}", alpha=0.2)
+        axis.axhline(1.0, color="k", lw=0.5)
+        axis.set_title(name, fontsize=9)
+        axis.set_xlabel("shear strain after the start at sigma_sh [-]")
+        axis.set_ylabel("ensemble-mean tau / tau_pre [-]")
+        axis.legend(fontsize=6)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
 
 
-def _interval(value):
+def _interval_text(value):
     return "-" if value is None else f"[{value[0]:.3g}, {value[1]:.3g}]"
 
 
-def markdown(rows):
-    lines = ["| preset | phi_lin [deg] | cohesion [Pa] | sigma_c [Pa] | sigma_1 [Pa] | ffc | class |",
-             "|---|---|---|---|---|---|---|"]
-    for r in rows:
-        if "failed" in r:
-            lines.append(f"| {r['preset']} | no locus: {r['failed']} | | | | | |")
+def markdown(results):
+    lines = ["| law | tau_pre [Pa] | control [Pa] | phi_lin [deg] | cohesion [Pa] | "
+             "sigma_c [Pa] | sigma_1 [Pa] | ffc | flags |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name, r in results.items():
+        if "tau_pre" not in r:
+            lines.append(f"| {name} | no locus: {r['failed']} | | | | | | | |")
             continue
-        lines.append(
-            f"| {r['preset']} | {r['phi_lin']:.1f} {_interval(r['phi_lin_interval'])} "
-            f"| {r['cohesion']:.0f} {_interval(r['cohesion_interval'])} "
-            f"| {r['sigma_c']:.0f} {_interval(r['sigma_c_interval'])} "
-            f"| {r['sigma_1']:.0f} {_interval(r['sigma_1_interval'])} "
-            f"| {r['ffc']:.2f} {_interval(r['ffc_interval'])} | {r['flowability']} |")
+        head = (f"| {name} | {r['tau_pre']:.0f} {_interval_text(r['tau_pre_ci'])} "
+                f"| {r['control']['tau']:.0f} {_interval_text(r['control']['tau_ci'])} ")
+        if "phi_lin" not in r:
+            lines.append(head + f"| no locus: {r['failed']} | | | | | {len(r['flags'])} |")
+            continue
+        lines.append(head +
+                     f"| {r['phi_lin']:.1f} {_interval_text(r['phi_lin_ci'])} "
+                     f"| {r['cohesion']:.0f} {_interval_text(r['cohesion_ci'])} "
+                     f"| {r['sigma_c']:.0f} {_interval_text(r['sigma_c_ci'])} "
+                     f"| {r['sigma_1']:.0f} {_interval_text(r['sigma_1_ci'])} "
+                     f"| {r['ffc']:.2f} {_interval_text(r['ffc_ci'])} | {len(r['flags'])} |")
     return "\n".join(lines)
+
+
+def write_records(path, runs_by_law):
+    with h5py.File(path, "w") as handle:
+        for name, runs in runs_by_law.items():
+            group = handle.create_group(name)
+            if runs.test is None:
+                group.attrs["failed"] = runs.failed
+                continue
+            for k, preparation in enumerate(runs.good):
+                for key, values in preparation["steady"].items():
+                    group[f"preparation_{k}/steady/{key}"] = values
+            for target, (grid, curves) in runs.test.curves.items():
+                curve = group.create_group(f"curves/sigma_{target:.0f}")
+                curve["strain"], curve["tau"] = grid, curves
+                curve.attrs["sigma_target"] = target
+            group.attrs["scene"] = runs.good[0]["scene_json"]
 
 
 def main(argv=None):
     arguments = parser("python -m studies.yield_locus", __doc__.splitlines()[0],
                        "results/yield_locus")
+    arguments.add_argument("--laws", type=law_list, default=list(LAWS),
+                           help=f"comma-separated laws of {', '.join(LAWS)} (default: all)")
     arguments.add_argument("--particles", type=integer(16, 20000), default=None,
-                           help="discs per periodic cell, >= 16 (4 x 4) (default: 200; "
-                                "quick 100)")
+                           help="discs per periodic cell, >= 16 (default: 2000; quick 100)")
     arguments.add_argument("--inertial", type=real(0, 1, low_open=True, high_open=True),
-                           default=None,
-                           help="inertial number I [-] of the shear (default: 1e-3; quick 1e-2)")
+                           default=None, help="inertial number I [-] of the shear (default "
+                                              "and quick: 1e-2)")
+    arguments.add_argument("--preparations", type=integer(1, 64), default=None,
+                           help="independent packings per law (default: 3; quick 2)")
+    arguments.add_argument("--snapshots", type=integer(1, 32), default=None,
+                           help="snapshots of each steady preshear, 0.2 strain apart "
+                                "(default: 4; quick 2)")
+    arguments.add_argument("--kappa-s", type=real(10, 1e7), default=1e3,
+                           help="stiffness number kappa_s [-] the stiffnesses are scaled to "
+                                "(default: %(default)g)")
     arguments.add_argument("--seed", type=integer(0), default=1,
-                           help="packing seed (every preset)")
-    arguments.add_argument("--above-tolerance", type=real(0, 1), default=0.1,
-                           help="how far a preshear point may lie above the fitted locus, as a "
-                                "fraction of tau_pre [-] (default: %(default)g)")
+                           help="seed of the first packing (the others: seed + 1, ...)")
     add_run_options(arguments, store=True)
     options = arguments.parse_args(argv)
-    particles = options.particles if options.particles is not None else \
-        by_mode(options, 200, 100)
-    inertial = options.inertial if options.inertial is not None else \
-        by_mode(options, 1e-3, 1e-2)
-    failure_strain = by_mode(options, 0.3, 0.2)
+    settings = dict(
+        particles=options.particles if options.particles is not None else
+        by_mode(options, 2000, 100),
+        inertial=options.inertial if options.inertial is not None else 1e-2,
+        preparations=options.preparations if options.preparations is not None else
+        by_mode(options, 3, 2),
+        snapshots=options.snapshots if options.snapshots is not None else by_mode(options, 4, 2),
+        kappa_s=options.kappa_s, seed=options.seed)
     start = time.perf_counter()
+    loci = [preparation_specs(law, **settings) for law in options.laws]
     with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
-        results = run_presets(runner, particles=particles, inertial=inertial, seed=options.seed,
-                              failure_strain=failure_strain, above=options.above_tolerance)
-    for name, (_, _, locus, why) in results.items():
-        print(f"{name}: {locus.phi_lin:.1f} deg, c = {locus.cohesion:.0f} Pa" if locus else
-              f"{name}: no locus ({why})")
-    rows = table_rows(results)
-    table = markdown(rows)
-    out = output_folder(options.out)   # the runs are in OUT/runs; the results only now
-    plot(results, out / "yield_locus.png")
-    with h5py.File(out / "yield_locus.h5", "w") as handle:
-        for name, (cell, test, locus, why) in results.items():
-            group = handle.create_group(name)
-            if "failed" in test.pre:
-                group.attrs["failed"] = test.pre["failed"]
-                continue
-            if why:
-                group.attrs["failed"] = why
-            for key, values in test.record.items():
-                group[f"preshear/{key}"] = values
-            group["shear_points"] = np.array([(p["sigma"], p["tau"]) for p in test.points
-                                              if "failed" not in p]).reshape(-1, 2)
-            group.attrs["scene"] = cell.scene.to_json()
-    for name, (cell, test, locus, _) in results.items():
-        if "failed" in test.pre:
-            continue
-        engine = test.preshear_engine()
-        engine.advance(1, observe=True)
-        export(engine, out, stem=f"yield_locus_{name}")
+        runs_by_law = dict(zip(options.laws, replicated_runs(runner, loci, FRACTIONS)))
+    results, tests = {}, {}
+    for name, runs in runs_by_law.items():
+        locus, why = locus_of(runs.test) if runs.test is not None else (None, runs.failed)
+        if runs.test is not None:
+            tests[name] = runs.test
+        results[name] = law_result(runs, locus, why, particles=settings["particles"],
+                                   inertial=settings["inertial"], kappa_s=settings["kappa_s"])
+        print(f"{name}: phi_lin = {locus.phi_lin:.1f} deg, c = {locus.cohesion:.0f} Pa, "
+              f"{len(results[name]['flags'])} flags" if locus else f"{name}: no locus ({why})")
+    out = output_folder(options.out)    # the runs are in OUT/runs; the results only now
+    plot_loci(results, tests, out / "yield_locus.png")
+    plot_curves(tests, out / "shear_curves.png")
+    write_records(out / "yield_locus.h5", runs_by_law)
+    for name, runs in runs_by_law.items():
+        if runs.good:
+            scene = Scene.from_json(runs.good[0]["scene_json"])
+            engine = Engine(scene, state=State.from_arrays(scene, runs.good[0]["snapshots"]["0"]))
+            engine.advance(1, observe=True)
+            export(engine, out, stem=f"yield_locus_{name}")
+    table = markdown(results)
     elapsed = time.perf_counter() - start
-    write_json(out / "yield_locus.json", {
-        "rows": rows, "markdown": table, "particles": particles, "inertial_number": inertial,
-        "sigma_pre": SIGMA_PRE, "thickness_convention": "L_z = mean diameter",
-        "wall_seconds": elapsed, "quick": options.quick,
+    write_json(out / "results.json", {
+        **results, "settings": {**settings, "sigma_pre": SIGMA_PRE, "fractions": FRACTIONS,
+                                "quick": options.quick,
+                                "thickness_convention": "L_z = mean diameter"},
+        "markdown": table, "wall_seconds": elapsed,
         "runs": {"computed": runner.computed, "reused": runner.reused}})
     print(table)
-    print(f"wall time {elapsed:.1f} s; wrote {out}/yield_locus.png, .json, .h5, .vtu")
-    headline({r["preset"]: ({"failed": r["failed"]} if "failed" in r else
-                            {"phi_lin": r["phi_lin"], "cohesion": r["cohesion"], "ffc": r["ffc"]})
-              for r in rows})
-    return rows
+    print(f"wall time {elapsed:.1f} s; wrote {out}/results.json, yield_locus.png, "
+          f"shear_curves.png, yield_locus.h5, .vtu")
+    headline({name: ({"failed": r["failed"]} if "failed" in r else
+                     {"phi_lin": r["phi_lin"], "cohesion": r["cohesion"], "ffc": r["ffc"],
+                      "flags": len(r["flags"])}) for name, r in results.items()})
+    return results
 
 
 if __name__ == "__main__":

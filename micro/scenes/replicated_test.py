@@ -34,11 +34,16 @@ For each preparation (one cell per independent packing):
 
 The locus itself is :func:`homogenize.yield_locus.evaluate` of the result's points with
 ``replicates`` (per point an array (preparations, snapshots) of per-curve values:
-:meth:`ReplicatedTest.replicates`), which gives the hierarchical bootstrap intervals.
+:meth:`ReplicatedTest.replicates`) and, with >= 2 preparations, ``common_seeds`` and
+``preshear_replicates`` = :attr:`ReplicatedTest.tau_pre_values`: the hierarchical bootstrap that
+draws the preparations jointly for every point (docs/homogenize.md "Bootstrap intervals").
 
-The shear runs of all snapshots and sigmas run on ``workers`` threads
-(:mod:`micro.dem.ensemble`: the step kernels release the interpreter lock); each run's numbers
-are those it gives alone.
+Three composable steps: :func:`preshear_to_critical_state` (steps 1-2, one preparation),
+:func:`shear_curve` (step 3, one curve) and :func:`assemble` (steps 4-5).
+:func:`replicated_yield_test` runs them in one process, the curves on ``workers`` threads
+(:mod:`micro.dem.ensemble`: the step kernels release the interpreter lock; each run's numbers
+are those it gives alone); the studies run the first two as stored runs
+(``studies.pipeline.runs.replicated_runs``).
 """
 
 from __future__ import annotations
@@ -80,18 +85,26 @@ class ReplicatedPoint:
 
 @dataclass(frozen=True)
 class ReplicatedTest:
-    """The result: sigma_pre, tau_pre [Pa] with tau_pre's standard error, the critical-state
-    detection per preparation, the points (shear points, then the control), the flags, the
-    ensemble curves per target sigma ({sigma: (strain grid, curves (n, samples))}), the
-    reverse strains of the unloading, and the wall time [s]."""
+    """The result: sigma_pre, tau_pre [Pa] with tau_pre's standard error and 95 % interval
+    (over the preparations' steady means with >= 2 preparations, else from the block means of
+    the one steady record) and the per-preparation steady means, the critical-state detection
+    per preparation, the points (shear points, then the control), the flags, the offset of the
+    preshear point from the weighted line through the points in combined standard errors and
+    that standard error [Pa] (None with fewer than two points), the ensemble curves per target
+    sigma ({sigma: (strain grid, curves (n, samples))}), the reverse strains of the unloading,
+    and the wall time [s]."""
 
     sigma_pre: float
     tau_pre: float
     tau_pre_error: float
+    tau_pre_interval: tuple[float, float]
+    tau_pre_values: tuple[float, ...]
     critical: tuple[CriticalState, ...]
     points: tuple[ReplicatedPoint, ...]
     control: ReplicatedPoint
     flags: tuple[str, ...]
+    preshear_offset: float | None
+    preshear_spread: float | None
     curves: dict = field(repr=False)
     unload_strains: tuple[float, ...] = ()
     seconds: float = 0.0
@@ -106,8 +119,42 @@ class ReplicatedTest:
         return [p.values for p in self.points]
 
 
-def _preshear(cell: Cell, *, max_strain, chunk_strain, samples_per_chunk, critical_window,
-              min_strain, min_blocks, snapshots, snapshot_spacing):
+@dataclass(frozen=True)
+class SteadyPreshear:
+    """One preparation presheared to a critical state (module docstring, steps 1-2): the
+    detection, the state arrays of the ``snapshots`` (:meth:`State.arrays
+    <micro.dem.state.State.arrays>`), and the steady record (strain [-], tau [Pa], sigma [Pa]:
+    the critical window plus the snapshot stretch)."""
+
+    critical: CriticalState
+    snapshots: tuple[dict, ...] = field(repr=False)
+    strain: np.ndarray = field(repr=False)
+    tau: np.ndarray = field(repr=False)
+    sigma: np.ndarray = field(repr=False)
+
+
+@dataclass(frozen=True)
+class ShearCurve:
+    """One shear-to-failure curve from a snapshot (module docstring, step 3): strain [-] from
+    the start of the shear at sigma_sh, tau and sigma [Pa], and the reverse strain of the
+    unloading (NaN: the cell has no unload step)."""
+
+    strain: np.ndarray = field(repr=False)
+    tau: np.ndarray = field(repr=False)
+    sigma: np.ndarray = field(repr=False)
+    reversed_strain: float = math.nan
+
+
+def preshear_to_critical_state(cell: Cell, *, snapshots: int = 4,
+                               snapshot_spacing: float = 0.2, max_strain: float = 4.0,
+                               chunk_strain: float = 0.1, samples_per_chunk: int = 50,
+                               critical_window: float = 1.0, min_strain: float = 1.0,
+                               min_blocks: int = 5) -> SteadyPreshear:
+    """Steps 1-2 of the module docstring on a fresh engine of ``cell``. Raises
+    :class:`~micro.validation.ParameterError` naming ``max_strain`` when no critical state is
+    reached within it (a physical outcome: callers that run many preparations report it)."""
+    if not isinstance(snapshots, int) or snapshots < 1:
+        raise ParameterError("snapshots", snapshots, "an int >= 1")
     engine = cell.engine()
     records: list[ShearRecord] = []
     strain = 0.0
@@ -133,10 +180,15 @@ def _preshear(cell: Cell, *, max_strain, chunk_strain, samples_per_chunk, critic
         arrays.append(engine.state.arrays())
     record = ShearRecord.concatenate(records)
     steady = record.strain >= start
-    return state, arrays, record.strain[steady], record.tau[steady], record.sigma[steady]
+    return SteadyPreshear(critical=state, snapshots=tuple(arrays), strain=record.strain[steady],
+                          tau=record.tau[steady], sigma=record.sigma[steady])
 
 
-def _shear_run(cell, arrays, sigma, failure_strain, samples, relax_contacts):
+def shear_curve(cell: Cell, arrays: dict, sigma: float, *, failure_strain: float = 0.15,
+                samples: int = 60, relax_contacts: float = 100.0) -> ShearCurve:
+    """Step 3 of the module docstring from the snapshot ``arrays`` at sigma_sh = ``sigma``
+    [Pa]: unload tau (where the cell can), aim the normal stress at ``sigma``, hold still for
+    ``relax_contacts`` contact times, shear ``failure_strain``."""
     engine = cell.engine(arrays)
     unload = getattr(cell, "unload", None)
     reversed_strain = math.nan
@@ -145,7 +197,8 @@ def _shear_run(cell, arrays, sigma, failure_strain, samples, relax_contacts):
     engine = cell.with_normal_stress(engine, sigma)
     engine = cell.consolidate(engine, int(relax_contacts * cell.scene.steps_per_contact))
     record = cell.shear(engine, failure_strain, samples)
-    return record.strain - record.strain[0], record.tau, record.sigma, reversed_strain
+    return ShearCurve(strain=record.strain - record.strain[0], tau=record.tau,
+                      sigma=record.sigma, reversed_strain=float(reversed_strain))
 
 
 def _interval(values: np.ndarray) -> tuple[float, float, tuple[float, float]]:
@@ -160,6 +213,14 @@ def _interval(values: np.ndarray) -> tuple[float, float, tuple[float, float]]:
     return mean, error, (mean - t * error, mean + t * error)
 
 
+def _check_window(failure_window, failure_strain):
+    a, b = (float(v) for v in failure_window)
+    if not 0.0 <= a < b <= failure_strain:
+        raise ParameterError("failure_window", failure_window,
+                             f"(a, b) with 0 <= a < b <= failure_strain = {failure_strain:g}")
+    return a, b
+
+
 def replicated_yield_test(cells, shear_sigmas, *, snapshots: int = 4,
                           snapshot_spacing: float = 0.2, failure_strain: float = 0.15,
                           failure_window=(0.03, 0.12), samples: int = 60,
@@ -169,7 +230,9 @@ def replicated_yield_test(cells, shear_sigmas, *, snapshots: int = 4,
                           min_blocks: int = 5, workers: int = 1) -> ReplicatedTest:
     """The replicated shear test on ``cells`` (one cell per preparation, or one cell), each
     presheared at its sigma (all equal), at the targets ``shear_sigmas`` (< sigma_pre) plus the
-    control (module docstring)."""
+    control (module docstring): :func:`preshear_to_critical_state` per cell, :func:`shear_curve`
+    per snapshot and target on ``workers`` threads, then :func:`assemble`. (The studies run the
+    same two steps as separate stored runs: ``studies.pipeline.runs``.)"""
     start_time = time.perf_counter()
     cells = list(cells) if isinstance(cells, (list, tuple)) else [cells]
     if not cells:
@@ -178,66 +241,90 @@ def replicated_yield_test(cells, shear_sigmas, *, snapshots: int = 4,
     if any(c.sigma != sigma_pre_target for c in cells):
         raise ParameterError("cells", [c.sigma for c in cells],
                              "cells of one preshear stress (their sigma)")
-    sigmas = [positive("shear_sigmas", s) for s in shear_sigmas]
-    for value in sigmas:
-        if value >= sigma_pre_target:
-            raise ParameterError("shear_sigmas", value,
-                                 f"< sigma_pre = {sigma_pre_target:g} Pa")
+    targets = check_targets(shear_sigmas, sigma_pre_target)
     if not isinstance(snapshots, int) or snapshots < 1:
         raise ParameterError("snapshots", snapshots, "an int >= 1")
-    a, b = (float(v) for v in failure_window)
-    if not 0.0 <= a < b <= failure_strain:
-        raise ParameterError("failure_window", failure_window,
-                             f"(a, b) with 0 <= a < b <= failure_strain = {failure_strain:g}")
+    _check_window(failure_window, failure_strain)
     if not isinstance(workers, int) or workers < 1:
         raise ParameterError("workers", workers, "an int >= 1")
 
-    critical, checkpoints, steady_tau, steady_sigma = [], [], [], []
-    for cell in cells:
-        state, arrays, strain, tau, sigma = _preshear(
-            cell, max_strain=max_strain, chunk_strain=chunk_strain,
-            samples_per_chunk=samples_per_chunk, critical_window=critical_window,
-            min_strain=min_strain, min_blocks=min_blocks, snapshots=snapshots,
-            snapshot_spacing=snapshot_spacing)
-        critical.append(state)
-        checkpoints.append(arrays)
-        steady_tau.append(trend(strain, tau))
-        steady_sigma.append(float(sigma.mean()))
-    sigma_pre = float(np.mean(steady_sigma))
-    tau_pre = float(np.mean([line.mean for line in steady_tau]))
-    tau_pre_error = float(math.sqrt(sum(line.mean_error ** 2 for line in steady_tau))
-                          / len(steady_tau))
+    preshears = [preshear_to_critical_state(
+        cell, snapshots=snapshots, snapshot_spacing=snapshot_spacing, max_strain=max_strain,
+        chunk_strain=chunk_strain, samples_per_chunk=samples_per_chunk,
+        critical_window=critical_window, min_strain=min_strain, min_blocks=min_blocks)
+        for cell in cells]
+    tasks = [(cell, snapshot, sigma) for sigma in targets
+             for cell, preshear in zip(cells, preshears) for snapshot in preshear.snapshots]
 
-    targets = sigmas + [sigma_pre_target]
-    tasks = [(cells[p], checkpoints[p][k], s, failure_strain, samples, relax_contacts)
-             for s in targets for p in range(len(cells)) for k in range(snapshots)]
+    def curve(task):
+        return shear_curve(*task, failure_strain=failure_strain, samples=samples,
+                           relax_contacts=relax_contacts)
+
     if workers > 1:
         with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="replica") as pool:
-            runs = list(pool.map(lambda task: _shear_run(*task), tasks))
+            curves = list(pool.map(curve, tasks))
     else:
-        runs = [_shear_run(*task) for task in tasks]
+        curves = [curve(task) for task in tasks]
+    per_target = len(cells) * snapshots
+    return assemble(preshears, [curves[k * per_target:(k + 1) * per_target]
+                                for k in range(len(targets))], targets,
+                    failure_window=failure_window,
+                    seconds=time.perf_counter() - start_time)
 
-    per_sigma = len(cells) * snapshots
-    points, curves, flags = [], {}, []
-    unload_strains = tuple(run[3] for run in runs)
-    for index, target in enumerate(targets):
-        group = runs[index * per_sigma:(index + 1) * per_sigma]
-        grid = group[0][0]
-        taus = np.array([np.interp(grid, r[0], r[1]) for r in group])
-        sig = np.array([np.interp(grid, r[0], r[2]) for r in group])
+
+def check_targets(shear_sigmas, sigma_pre: float) -> list[float]:
+    """The shear sigmas [Pa] (each > 0 and < ``sigma_pre``), then the control ``sigma_pre``:
+    the targets of a replicated test, in the order :func:`assemble` takes its curves."""
+    sigmas = [positive("shear_sigmas", s) for s in shear_sigmas]
+    for value in sigmas:
+        if value >= sigma_pre:
+            raise ParameterError("shear_sigmas", value, f"< sigma_pre = {sigma_pre:g} Pa")
+    return sigmas + [float(sigma_pre)]
+
+
+def assemble(preshears, curves, targets, *, failure_window=(0.03, 0.12),
+             seconds: float = 0.0) -> ReplicatedTest:
+    """Steps 4-5 of the module docstring: the :class:`ReplicatedTest` of the presheared
+    preparations ``preshears`` (:class:`SteadyPreshear`, P of them, K snapshots each) and
+    ``curves``: per target of ``targets`` (the shear sigmas, then the control sigma_pre, as
+    :func:`check_targets` gives them) the P x K :class:`ShearCurve` s, preparation by
+    preparation, snapshot by snapshot."""
+    preparations = len(preshears)
+    snapshots = len(preshears[0].snapshots)
+    if len(curves) != len(targets) or any(len(group) != preparations * snapshots
+                                          for group in curves):
+        raise ParameterError("curves", [len(group) for group in curves],
+                             f"{len(targets)} groups of {preparations} x {snapshots} curves")
+    a, b = _check_window(failure_window, min(float(c.strain[-1]) for g in curves for c in g))
+    steady_tau = [trend(p.strain, p.tau) for p in preshears]
+    sigma_pre = float(np.mean([p.sigma.mean() for p in preshears]))
+    tau_pre_values = tuple(float(line.mean) for line in steady_tau)
+    if preparations >= 2:
+        tau_pre, tau_pre_error, tau_pre_interval = _interval(np.array(tau_pre_values)[:, None])
+    else:
+        (line,) = steady_tau
+        tau_pre, tau_pre_error = float(line.mean), float(line.mean_error)
+        tau_pre_interval = (tau_pre - line.t * tau_pre_error, tau_pre + line.t * tau_pre_error)
+
+    points, ensemble, flags = [], {}, []
+    for index, (target, group) in enumerate(zip(targets, curves)):
+        grid = group[0].strain
+        taus = np.array([np.interp(grid, c.strain, c.tau) for c in group])
+        sig = np.array([np.interp(grid, c.strain, c.sigma) for c in group])
         estimate = window_failure(grid, taus, (a, b))
         inside = (grid >= a) & (grid <= b)
-        values = estimate.per_replicate.reshape(len(cells), snapshots)
+        values = estimate.per_replicate.reshape(preparations, snapshots)
         mean, error, interval = _interval(values)
         control = index == len(targets) - 1
         point = ReplicatedPoint(target_sigma=float(target), sigma=float(sig[:, inside].mean()),
                                 tau=mean, tau_error=error, tau_interval=interval,
                                 values=values, control=control)
-        curves[float(target)] = (grid, taus)
+        ensemble[float(target)] = (grid, taus)
         if control:
             control_point = point
         else:
             points.append(point)
+    unload_strains = tuple(c.reversed_strain for group in curves for c in group)
 
     if any(math.isnan(s) for s in unload_strains):
         flags.append("tau not unloaded before the normal stress was reduced (the cell has no "
@@ -250,29 +337,37 @@ def replicated_yield_test(cells, shear_sigmas, *, snapshots: int = 4,
         if point.tau > tau_pre:
             flags.append(f"point at sigma = {point.sigma:.4g} Pa above tau_pre "
                          f"({point.tau:.4g} > {tau_pre:.4g} Pa)")
-    if len(points) >= 2 and all(p.tau_error > 0 for p in points):
-        x = np.array([p.sigma for p in points])
-        y = np.array([p.tau for p in points])
-        w = 1.0 / np.array([p.tau_error for p in points])
-        if len(points) >= 3:
-            coefficients, covariance = np.polyfit(x, y, 1, w=w, cov="unscaled")
-        else:
-            coefficients = np.polyfit(x, y, 1, w=w)
-            design = np.vstack([x, np.ones_like(x)]).T * w[:, None]
-            covariance = np.linalg.inv(design.T @ design)
-        predicted = coefficients[0] * sigma_pre + coefficients[1]
-        gradient = np.array([sigma_pre, 1.0])
-        spread = math.sqrt(float(gradient @ covariance @ gradient) + tau_pre_error ** 2)
-        z = (tau_pre - predicted) / spread
-        if abs(z) > 2.0:
-            side = "above" if z > 0 else "below"
-            flags.append(f"preshear point {abs(z):.1f} standard errors {side} the line through "
-                         f"the points")
-    if len(cells) == 1 and snapshots > 1:
+    off, spread = _preshear_offset(points, sigma_pre, tau_pre, tau_pre_error)
+    if off is not None and abs(off) > 2.0:
+        side = "above" if off > 0 else "below"
+        flags.append(f"preshear point {abs(off):.1f} standard errors {side} the line through "
+                     f"the points")
+    if preparations == 1 and snapshots > 1:
         flags.append("one preparation: the intervals are over snapshots of one packing, which "
                      "are correlated (too narrow)")
     return ReplicatedTest(sigma_pre=sigma_pre, tau_pre=tau_pre, tau_pre_error=tau_pre_error,
-                          critical=tuple(critical), points=tuple(points),
-                          control=control_point, flags=tuple(flags), curves=curves,
-                          unload_strains=unload_strains,
-                          seconds=time.perf_counter() - start_time)
+                          tau_pre_interval=tau_pre_interval, tau_pre_values=tau_pre_values,
+                          preshear_offset=off, preshear_spread=spread, critical=tuple(p.critical for p in preshears), points=tuple(points),
+                          control=control_point, flags=tuple(flags), curves=ensemble,
+                          unload_strains=unload_strains, seconds=float(seconds))
+
+
+def _preshear_offset(points, sigma_pre, tau_pre, tau_pre_error):
+    """((tau_pre - line(sigma_pre)) / s, s), s the combined standard error [Pa] of tau_pre and
+    of the line at sigma_pre, the line weighted by the points' standard errors; (None, None)
+    with fewer than two points or a point without a standard error."""
+    if len(points) < 2 or not all(p.tau_error > 0 for p in points):
+        return None, None
+    x = np.array([p.sigma for p in points])
+    y = np.array([p.tau for p in points])
+    w = 1.0 / np.array([p.tau_error for p in points])
+    if len(points) >= 3:
+        coefficients, covariance = np.polyfit(x, y, 1, w=w, cov="unscaled")
+    else:
+        coefficients = np.polyfit(x, y, 1, w=w)
+        design = np.vstack([x, np.ones_like(x)]).T * w[:, None]
+        covariance = np.linalg.inv(design.T @ design)
+    predicted = coefficients[0] * sigma_pre + coefficients[1]
+    gradient = np.array([sigma_pre, 1.0])
+    spread = math.sqrt(float(gradient @ covariance @ gradient) + tau_pre_error ** 2)
+    return float((tau_pre - predicted) / spread), spread

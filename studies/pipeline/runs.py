@@ -13,6 +13,17 @@ store can key it and any executor's worker can run it:
 * ``point_run(spec, checkpoint)``: one shear point from that checkpoint at sigma_sh
   (:func:`micro.scenes.yield_test.shear_point`).
 
+The replicated shear test (:mod:`micro.scenes.replicated_test`) as stored runs:
+
+* ``critical_preshear_run(spec)``: one preparation (the cell of ``spec``'s seed) presheared to
+  a critical state, with its snapshots
+  (:func:`micro.scenes.replicated_test.preshear_to_critical_state`);
+* ``curve_run(spec, checkpoint)``: one shear curve from one snapshot at one sigma_sh
+  (:func:`micro.scenes.replicated_test.shear_curve`).
+
+:func:`replicated_runs` maps the preparations of every locus, then all their curves, through a
+runner and assembles each locus's :class:`ReplicatedRuns`.
+
 :func:`yield_runs` maps a list of preshears, then the shear points of every one that reached a
 steady state, through a :class:`studies.runner.Runner`, and gives each locus's runs as a
 :class:`YieldRuns`.
@@ -26,6 +37,7 @@ cohesion against adhesion), none raises it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -36,6 +48,10 @@ from micro.dem.engine import Engine, SimulationDiverged
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.scenes.periodic_shear import ShearCell, periodic_shear_cell
+from micro.scenes.protocol import CriticalState
+from micro.scenes.replicated_test import (ReplicatedTest, ShearCurve, SteadyPreshear, assemble,
+                                          check_targets, preshear_to_critical_state,
+                                          shear_curve)
 from micro.scenes.yield_test import presheared, shear_point
 from micro.validation import ParameterError
 from studies.runner import Runner, RunSpec
@@ -180,3 +196,156 @@ def yield_runs(runner: Runner, preshears: list[RunSpec], fractions, failure_stra
                              points_seconds=float(sum(runner.seconds(specs[j]) for j in mine))))
     return out
 
+
+
+# ------------------------------------------------------------------ the replicated shear test
+#: the replicated test's settings of every study (docs/physics.md section 8, "The replicated
+#: shear test"): snapshots 0.2 strain apart, a 1.0 strain critical-state window after at least
+#: 1.0 strain with 5 blocks, 100 contact times of rest at sigma_sh, 0.15 strain of shear and the
+#: failure window 0.03-0.12 fixed in advance
+REPLICATED_SETTINGS = {"snapshot_spacing": 0.2, "max_strain": 4.0, "critical_window": 1.0,
+                       "min_strain": 1.0, "min_blocks": 5}
+CURVE_SETTINGS = {"failure_strain": 0.15, "samples": 60, "relax_contacts": 100.0}
+FAILURE_WINDOW = (0.03, 0.12)
+
+
+def critical_preshear_spec(*, k1, k2, kc, f0, mu, particles, seed, inertial, sigma_pre,
+                           snapshots, restitution=0.5, kappa_s=1e3, **settings) -> RunSpec:
+    """The spec of one preparation of a replicated test (``settings`` override
+    :data:`REPLICATED_SETTINGS`)."""
+    return RunSpec("critical_preshear", critical_preshear_run, dict(
+        k1=k1, k2=k2, kc=kc, f0=f0, mu=mu, restitution=restitution, particles=particles,
+        seed=seed, inertial=inertial, kappa_s=kappa_s, sigma_pre=sigma_pre,
+        snapshots=snapshots, **{**REPLICATED_SETTINGS, **settings}))
+
+
+def critical_preshear_run(spec: dict) -> dict:
+    cell = cell_of(spec)
+    try:
+        steady = preshear_to_critical_state(
+            cell, snapshots=spec["snapshots"], snapshot_spacing=spec["snapshot_spacing"],
+            max_strain=spec["max_strain"], critical_window=spec["critical_window"],
+            min_strain=spec["min_strain"], min_blocks=spec["min_blocks"])
+    except SimulationDiverged as error:
+        return {"failed": f"the DEM diverged during the preshear: {error}", "cause": "diverged"}
+    except ParameterError as error:     # no critical state within max_strain (a result)
+        if error.name != "max_strain":
+            raise
+        return {"failed": f"no critical state: {error}", "cause": "max_strain"}
+    probe = cell.engine(steady.snapshots[0])
+    probe.advance(1, observe=True)
+    sigma_pre = float(steady.sigma.mean())
+    groups = probe.dimensionless_groups(stress=sigma_pre)
+    return {"scene_json": cell.scene.to_json(), "critical": asdict(steady.critical),
+            "snapshots": {str(k): arrays for k, arrays in enumerate(steady.snapshots)},
+            "steady": {"strain": steady.strain, "tau": steady.tau, "sigma": steady.sigma},
+            "sigma_pre": sigma_pre, "scaling": cell.scaling.to_dict(),
+            "dimensionless_groups": {k: float(v) for k, v in groups.items()}}
+
+
+def curve_spec(preshear: RunSpec, snapshot: int, sigma: float, **settings) -> RunSpec:
+    """The spec of one shear curve at ``sigma`` [Pa] from snapshot ``snapshot`` of the
+    preparation ``preshear`` (``settings`` override :data:`CURVE_SETTINGS`)."""
+    return RunSpec("curve", curve_run, {"preshear": preshear.key, "snapshot": snapshot,
+                                        "sigma": float(sigma), **CURVE_SETTINGS, **settings})
+
+
+def curve_run(spec: dict, checkpoint: dict) -> dict:
+    cell = ShearCell.from_scene(Scene.from_json(checkpoint["scene_json"]))
+    try:
+        curve = shear_curve(cell, checkpoint["arrays"], spec["sigma"],
+                            failure_strain=spec["failure_strain"], samples=spec["samples"],
+                            relax_contacts=spec["relax_contacts"])
+    except SimulationDiverged as error:
+        return {"failed": f"the DEM diverged at sigma_sh = {spec['sigma']:.0f} Pa: {error}",
+                "cause": "diverged"}
+    return {"strain": curve.strain, "tau": curve.tau, "sigma": curve.sigma,
+            "reversed_strain": curve.reversed_strain}
+
+
+def steady_preshear(result: dict) -> SteadyPreshear:
+    """The :class:`SteadyPreshear` of a stored ``critical_preshear_run`` result."""
+    snapshots = result["snapshots"]
+    return SteadyPreshear(critical=CriticalState(**result["critical"]),
+                          snapshots=tuple(snapshots[str(k)] for k in range(len(snapshots))),
+                          **{k: np.asarray(v) for k, v in result["steady"].items()})
+
+
+@dataclass(frozen=True)
+class ReplicatedRuns:
+    """The stored runs of one replicated test: the preparations' results (failed ones
+    included, as results), and either the assembled :class:`ReplicatedTest` or why there is
+    none (``failed``); ``seconds``: the runs' worker seconds summed."""
+
+    preparations: list
+    test: ReplicatedTest | None
+    failed: str | None
+    seconds: float
+
+    @property
+    def good(self) -> list:
+        return [p for p in self.preparations if "failed" not in p]
+
+
+def replicated_runs(runner: Runner, loci: list[list[RunSpec]], shear_fractions, *,
+                    failure_window=FAILURE_WINDOW, **settings) -> list[ReplicatedRuns]:
+    """The replicated tests of ``loci`` (per locus its preparations' ``critical_preshear``
+    specs, one sigma_pre): every preparation, then one curve per good preparation, snapshot
+    and target (``shear_fractions`` x sigma_pre, then the control at sigma_pre; ``settings``
+    of :func:`curve_spec`), all through ``runner``; a locus whose preparations all failed, or
+    one of whose curves diverged, is reported in ``failed``. A failed preparation is left out
+    of its locus (and its reason kept)."""
+    flat = [spec for specs in loci for spec in specs]
+    for specs in loci:
+        if len({spec.params["sigma_pre"] for spec in specs}) != 1 or \
+                len({spec.params["snapshots"] for spec in specs}) != 1:
+            raise ParameterError("loci", [spec.params for spec in specs],
+                                 "preparations of one sigma_pre and one snapshot count")
+    per_prep = [spec.params["snapshots"] * (len(shear_fractions) + 1) for spec in flat]
+    runner.expect(len(flat) + sum(per_prep))
+    pres = runner.map(flat, prepare=lambda: warm_up(flat[0].params))
+    specs, arguments, owner = [], [], []
+    for k, (spec, pre) in enumerate(zip(flat, pres)):
+        if "failed" in pre:
+            runner.skip(per_prep[k])
+            continue
+        sigma_pre = spec.params["sigma_pre"]
+        targets = check_targets([f * sigma_pre for f in shear_fractions], sigma_pre)
+        for t, target in enumerate(targets):
+            for snapshot in range(spec.params["snapshots"]):
+                specs.append(curve_spec(spec, snapshot, target, **settings))
+                arguments.append((specs[-1].params,
+                                  {"scene_json": pre["scene_json"],
+                                   "arrays": pre["snapshots"][str(snapshot)]}))
+                owner.append((k, t, snapshot))
+    done = runner.map(specs, arguments)
+    out, first = [], 0
+    for specs_of_locus in loci:
+        indices = range(first, first + len(specs_of_locus))
+        first += len(specs_of_locus)
+        preparations = [pres[k] for k in indices]
+        good = [k for k in indices if "failed" not in pres[k]]
+        mine = [j for j, o in enumerate(owner) if o[0] in good]
+        seconds = float(sum(runner.seconds(flat[k]) for k in indices)
+                        + sum(runner.seconds(specs[j]) for j in mine))
+        failed = next((done[j]["failed"] for j in mine if "failed" in done[j]), None)
+        if not good:
+            failed = "every preparation failed: " + "; ".join(p["failed"] for p in preparations)
+        if failed is not None:
+            out.append(ReplicatedRuns(preparations, None, failed, seconds))
+            continue
+        sigma_pre = specs_of_locus[0].params["sigma_pre"]
+        targets = check_targets([f * sigma_pre for f in shear_fractions], sigma_pre)
+        curves = [[_curve(done[j]) for j in mine if owner[j][1] == t]
+                  for t in range(len(targets))]
+        test = assemble([steady_preshear(pres[k]) for k in good], curves, targets,
+                        failure_window=failure_window, seconds=seconds)
+        out.append(ReplicatedRuns(preparations, test, None, seconds))
+    return out
+
+
+def _curve(result: dict) -> ShearCurve:
+    return ShearCurve(strain=np.asarray(result["strain"]), tau=np.asarray(result["tau"]),
+                      sigma=np.asarray(result["sigma"]),
+                      reversed_strain=math.nan if result["reversed_strain"] is None
+                      else float(result["reversed_strain"]))  # NaN is stored as null

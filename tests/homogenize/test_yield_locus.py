@@ -387,6 +387,67 @@ def test_bootstrap_intervals_cover_the_truth_with_preshear_replicates():
     assert _within(cov["sigma_1"], 0.934, draws), cov
 
 
+def common_seed_coverage(seeds, windows, offset, draws, first_seed, common=True,
+                         n_bootstrap=500):
+    """As :func:`bootstrap_coverage` for a yield test sheared from ``seeds`` packings: each
+    packing offsets every one of its points and its tau_pre by the same normal u_p (std
+    ``offset``), and adds ``windows`` samples of std ``scatter`` per point; tau_pre per packing
+    is u_p plus the mean of ``windows`` samples. ``common``: evaluate with common_seeds and the
+    per-packing tau_pre; else the independent two-level resampling without tau_pre replicates.
+    Returns the coverage of the five quantities."""
+    L = COVERAGE_LOCUS
+    b = math.tan(math.radians(L["phi"]))
+    sig = np.array(L["sig"])
+    tp = L["c"] + b * L["sp"] - L["below"]
+    truth = evaluate((L["sp"], tp), [(s, L["c"] + b * s) for s in sig])
+    names = ("cohesion", "phi_lin", "sigma_c", "sigma_1", "ffc")
+    hits = np.zeros(len(names))
+    for seed in range(first_seed, first_seed + draws):
+        rng = np.random.default_rng(seed)
+        u = offset * rng.standard_normal(seeds)
+        samples = [L["c"] + b * s + u[:, None] + L["scatter"] * rng.standard_normal(
+            (seeds, windows)) for s in sig]
+        pre = tp + u + L["scatter"] / math.sqrt(windows) * rng.standard_normal(seeds)
+        kwargs = dict(preshear_replicates=pre, common_seeds=True) if common else {}
+        loc = evaluate((L["sp"], float(pre.mean())),
+                       [(s, float(x.mean())) for s, x in zip(sig, samples)],
+                       replicates=samples, n_bootstrap=n_bootstrap, seed=seed, **kwargs)
+        hits += [getattr(loc, f"{n}_interval")[0] <= getattr(truth, n)
+                 <= getattr(loc, f"{n}_interval")[1] for n in names]
+    return dict(zip(names, hits / draws))
+
+
+def test_common_seed_bootstrap_covers_a_packing_offset_that_moves_all_points():
+    """4 packings x 3 windows, a packing offset as large as the window scatter (150 Pa), 500
+    data sets (seeds 60000-60499), B = 500. Measured on other sets of 1000 (seeds 0-999 and
+    5000-5999; docs/homogenize.md "Bootstrap intervals"): c 0.941-0.942, phi_lin 0.939-0.949,
+    sigma_c 0.938-0.954, sigma_1 0.942-0.943, ffc 0.940-0.949. Bands: 3 binomial standard
+    deviations about 0.945. The independent resampling of the same data (each point's packings
+    drawn on their own, tau_pre fixed) misses the common mode: sigma_1 0.70, sigma_c 0.82 on
+    seeds 0-999 (200 here: below 0.85)."""
+    draws = 500
+    cov = common_seed_coverage(seeds=4, windows=3, offset=150.0, draws=draws, first_seed=60_000)
+    for name, value in cov.items():
+        assert _within(value, 0.945, draws), cov
+    independent = common_seed_coverage(seeds=4, windows=3, offset=150.0, draws=200,
+                                       first_seed=60_000, common=False)
+    assert independent["sigma_1"] < 0.85 and independent["sigma_c"] < 0.9, independent
+
+
+def test_common_seeds_need_the_same_seeds_at_every_point():
+    points = [(1000.0, 900.0), (2000.0, 1300.0)]
+    same = [np.full((3, 2), 900.0) + np.arange(6).reshape(3, 2),
+            np.full((3, 2), 1300.0) + np.arange(6).reshape(3, 2)]
+    with pytest.raises(ValueError, match="replicates"):
+        evaluate((3000.0, 1800.0), points, replicates=[same[0], same[1][:2]], common_seeds=True)
+    with pytest.raises(ValueError, match="preshear_replicates"):
+        evaluate((3000.0, 1600.0), points, replicates=same, common_seeds=True,
+                 preshear_replicates=[1800.0, 1790.0])
+    locus = evaluate((3000.0, 1600.0), points, replicates=same, common_seeds=True,
+                     preshear_replicates=[1600.0, 1590.0, 1610.0])
+    assert "common seeds" in locus.interval_method
+
+
 def _ols(sig, tau):
     """Textbook OLS: intercept, slope, their covariance and the t factor (n - 2 dof)."""
     X = np.c_[np.ones_like(sig), sig]

@@ -108,7 +108,11 @@ CASES = [
      ["argument --inertial: 2 is not allowed", "in (0, 1)"]),
     ("studies.yield_locus", ["--particles", "0"],
      ["argument --particles: 0 is not allowed", "an integer in [16, 20000]"]),
-    ("studies.yield_locus", ["--above-tolerance", "-0.1"], ["argument --above-tolerance:"]),
+    ("studies.yield_locus", ["--laws", "hooke,kc9e9"],
+     ["argument --laws: 'hooke,kc9e9' is not allowed", "hooke, kc2e8, kc8e8"]),
+    ("studies.yield_locus", ["--preparations", "0"],
+     ["argument --preparations: 0 is not allowed", "an integer in [1, 64]"]),
+    ("studies.yield_locus", ["--kappa-s", "1"], ["argument --kappa-s: 1 is not allowed"]),
     ("studies.yield_locus", ["--scheduler", "nowhere"],
      ["argument --scheduler: 'nowhere' is not allowed", "host:port"]),
     # studies.accuracy_cost

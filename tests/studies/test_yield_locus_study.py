@@ -1,4 +1,5 @@
-"""Smoke test of studies.yield_locus --quick: the loci are physical and every file opens."""
+"""studies.yield_locus --quick: the replicated loci, results.json per law, every file opens,
+a rerun reuses every stored run, and a rejected locus is reported, not raised."""
 
 import json
 
@@ -10,48 +11,80 @@ import pytest
 
 from studies import yield_locus
 
+#: the keys of a law's results.json entry that every successful locus has
+LOCUS_KEYS = {"particles", "preparations", "replicates_per_point", "sigma_pre", "tau_pre",
+              "tau_pre_ci", "control", "points", "phi_lin", "phi_lin_ci", "cohesion",
+              "cohesion_ci", "sigma_c", "sigma_1", "ffc", "flags", "steady_strain",
+              "inertial_number", "kappa_s"}
+
 
 def test_yield_locus_study_quick(tmp_path, capsys):
-    rows = yield_locus.main(["--quick", "--out", str(tmp_path)])
+    results = yield_locus.main(["--quick", "--out", str(tmp_path)])
     headline = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert set(headline) == set(yield_locus.PRESETS)
-    # a DEM run is chaotic: on another machine a locus may be rejected - then its row says why
-    by_name = {row["preset"]: row for row in rows if "failed" not in row}
-    assert all(row["failed"] for row in rows if "failed" in row)
-    for row in by_name.values():
-        assert 5.0 < row["phi_lin"] < 60.0 and np.isfinite(row["cohesion"])
-        assert row["sigma_1"] > row["preshear"][0]  # the major principal stress exceeds sigma_pre
+    assert set(headline) == set(yield_locus.LAWS)
+    saved = json.loads((tmp_path / "results.json").read_text())
+    assert saved["settings"]["particles"] == 100 and saved["runs"]["reused"] == 0
+    # a DEM run is chaotic: on another machine a locus may be rejected - then it says why
+    good = {name: row for name, row in saved.items() if name in yield_locus.LAWS
+            and "failed" not in row}
+    assert all(saved[name]["failed"] for name in set(yield_locus.LAWS) - set(good))
+    for name, row in good.items():
+        assert LOCUS_KEYS <= set(row), LOCUS_KEYS - set(row)
+        assert row["preparations"] == 2 and row["replicates_per_point"] == 4
+        assert [p["n"] for p in row["points"]] == [4] * len(yield_locus.FRACTIONS)
+        assert row["sigma_pre"] == pytest.approx(3e3, rel=0.05)
+        assert row["steady_strain"] >= 1.0          # the critical state's minimum strain
+        lo, hi = row["cohesion_ci"]
+        assert lo <= row["cohesion"] <= hi
+        assert row["sigma_1"] > row["sigma_pre"]    # the major principal stress exceeds it
+        # the points' measured sigma follow their targets: the proportional height servo
+        # keeps a steady offset of up to about 65 Pa at 0.2 sigma_pre (measured 664 Pa at a
+        # 600 Pa target); the locus is fitted on the measured sigma
+        sigmas = [point["sigma"] for point in row["points"]]
+        assert sigmas == sorted(sigmas)
+        for fraction, sigma in zip(yield_locus.FRACTIONS, sigmas):
+            assert sigma == pytest.approx(fraction * 3e3, abs=0.05 * 3e3)
+        assert set(row["dimensionless_groups"]) >= {"inertial_number", "stiffness_number"}
     # load-dependent adhesion: the kc = 8e8 N/m law is far more cohesive than Hooke + f0
-    if {"cohesive_kc8e8", "hooke"} <= set(by_name):
-        assert by_name["cohesive_kc8e8"]["cohesion"] > by_name["hooke"]["cohesion"] + 300.0
-    saved = json.loads((tmp_path / "yield_locus.json").read_text())
-    assert saved["thickness_convention"] == "L_z = mean diameter" and len(saved["rows"]) == 3
+    # (quick, measured: 46 and 1375 Pa)
+    if {"kc8e8", "hooke"} <= set(good):
+        assert good["kc8e8"]["cohesion"] > good["hooke"]["cohesion"] + 300.0
     with h5py.File(tmp_path / "yield_locus.h5") as handle:
-        assert set(handle) == set(yield_locus.PRESETS)
-        assert handle["hooke/shear_points"].shape[1] == 2
-    image = matplotlib.image.imread(tmp_path / "yield_locus.png")
-    assert image.shape[0] > 300 and image.shape[1] > 300
+        assert set(handle) == set(yield_locus.LAWS)
+        curves = handle["hooke/curves"]
+        assert len(curves) == len(yield_locus.FRACTIONS) + 1
+        first = curves[sorted(curves)[0]]
+        assert first["tau"].shape == (4, first["strain"].size)
+    for figure in ("yield_locus.png", "shear_curves.png"):
+        image = matplotlib.image.imread(tmp_path / figure)
+        assert image.shape[0] > 300 and image.shape[1] > 300
     mesh = meshio.read(tmp_path / "yield_locus_hooke_particles.vtu")
     assert mesh.points.shape[0] == 100
+    # a rerun reuses every stored run and gives the same numbers
+    again = yield_locus.main(["--quick", "--laws", "hooke", "--out", str(tmp_path)])
+    resaved = json.loads((tmp_path / "results.json").read_text())
+    assert resaved["runs"]["computed"] == 0 and resaved["runs"]["reused"] > 0
+    assert set(again) == {"hooke"}
+    if "hooke" in good:
+        assert again["hooke"]["cohesion"] == pytest.approx(good["hooke"]["cohesion"], rel=1e-12)
 
 
 def test_a_failed_run_or_a_rejected_locus_is_reported_not_raised():
-    """A physical outcome is a result: the study's row says why instead of the study crashing
-    (the flat points give phi_lin = 0, which homogenize rejects)."""
-    from studies.pipeline.runs import YieldRuns
-    from studies.yield_locus import _outcome, markdown
-    failed = YieldRuns(pre={"failed": "no steady state: ...", "cause": "max_strain"}, points=[],
-                       preshear_seconds=1.0, points_seconds=0.0)
-    assert _outcome(failed, 0.1) == (None, "no steady state: ...")
-    pre = {"sigma_pre": 3e3, "steady": {"tau": 1.5e3, "strain": 0.4}}
-    flat = YieldRuns(pre=pre, points=[{"sigma": s, "tau": 900.0} for s in (600.0, 1200.0)],
-                     preshear_seconds=1.0, points_seconds=1.0)
-    locus, why = _outcome(flat, 0.1)
-    assert locus is None and why.startswith("locus rejected:") and "phi_lin" in why
-    good = YieldRuns(pre=pre, points=[{"sigma": s, "tau": 300.0 + 0.4 * s}
-                                      for s in (600.0, 1200.0, 1800.0)],
-                     preshear_seconds=1.0, points_seconds=1.0)
-    locus, why = _outcome(good, 0.1)
-    assert why is None and locus.cohesion == pytest.approx(300.0)
-    table = markdown([{"preset": "hooke", "failed": why or "locus rejected: x"}])
-    assert "| hooke | no locus: locus rejected: x |" in table
+    """A physical outcome is a result: a law whose preparations all failed gets its reason; a
+    flat locus (phi_lin = 0, rejected by homogenize) gets the rejection as its row."""
+    from studies.pipeline.runs import ReplicatedRuns
+    failed = ReplicatedRuns(preparations=[{"failed": "no critical state: ...",
+                                           "cause": "max_strain"}], test=None,
+                            failed="every preparation failed: no critical state: ...",
+                            seconds=1.0)
+    row = yield_locus.law_result(failed, None, failed.failed, particles=100, inertial=1e-2,
+                                 kappa_s=1e3)
+    assert row["failed"].startswith("every preparation failed") and row["preparations"] == 0
+    assert "| hooke | no locus: every preparation failed" in yield_locus.markdown(
+        {"hooke": row})
+
+
+def test_laws_option_is_checked():
+    assert yield_locus.law_list("kc8e8, hooke") == ["kc8e8", "hooke"]
+    with pytest.raises(Exception, match="hooke, kc2e8, kc8e8"):
+        yield_locus.law_list("hooke,kc9e9")

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from micro.contact import table1_preset
 from micro.scenes.periodic_shear import periodic_shear_cell
@@ -62,3 +63,22 @@ def test_bad_replicated_test_input_names_the_option():
     other = periodic_shear_cell(table1_preset("hooke"), sigma=2e3, particles=100, seed=0)
     with pytest.raises(ParameterError, match="cells"):
         replicated_yield_test(cell + [other], [1e3])
+
+
+def test_the_control_point_returns_tau_pre_at_the_quick_scale():
+    """The physical control: at sigma_sh = sigma_pre the same steps and statistic as the shear
+    points must return tau_pre. Paired by packing (the packing's own strength cancels): the
+    mean over 4 packings (Hooke + f0, 100 discs, 2 snapshots each) of control - tau_pre lies
+    within the 99 % t interval of that mean (3 degrees of freedom). Measured on the packing
+    sets 0-3, 4-7, ..., 16-19: mean differences +0.12, +0.01, +0.05, -0.05, +0.08 tau_pre,
+    each inside its interval."""
+    result = replicated_yield_test(
+        [periodic_shear_cell(table1_preset("hooke"), sigma=SIGMA, particles=100, seed=seed,
+                             inertial=1e-2) for seed in range(4)], [1500.0], snapshots=2,
+        workers=2)
+    difference = result.control.values.mean(axis=1) - np.array(result.tau_pre_values)
+    half = stats.t.ppf(0.995, 3) * difference.std(ddof=1) / 2.0
+    assert abs(difference.mean()) <= half, (difference, half)
+    # the result's own 95 % interval of tau_pre and of the control are consistent with that
+    assert result.tau_pre_interval[0] < result.tau_pre < result.tau_pre_interval[1]
+    assert len(result.tau_pre_values) == 4
