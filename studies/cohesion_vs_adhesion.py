@@ -1,20 +1,32 @@
 """Study: macroscopic cohesion against the maximal microscopic attraction |f_min|.
 
-``python -m studies.cohesion_vs_adhesion [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS]
-[--fresh]`` (options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
+``python -m studies.cohesion_vs_adhesion [--quick] [--particles N] [--preparations P]
+[--snapshots K] [--seed S] [--workers N] [--scheduler ADDRESS] [--fresh] --out DIR`` (options,
+ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 
 The original study's key finding: the macroscopic cohesion tau_c follows the maximal
 microscopic attraction f_min. Here kc (0 ... 8e8 N/m at k1 = 1e8, k2 = 2e8 N/m) and f0
-(2 ... 10 nN) are varied; for each law one yield locus at sigma_pre = 3 kPa on the periodic
-shear cell (as in ``studies.yield_locus``: every preshear, then every shear point, in parallel
-through :class:`studies.runner.Runner`, stored in ``OUT/runs`` for a rerun) gives tau_c (the
-locus' cohesion) with its interval, and the fitted line tau_c = a + b |f_min| is reported with
-its interval.
+(2 ... 20 nN) are varied; for each law one yield locus at sigma_pre = 3 kPa on the periodic
+shear cell by the replicated shear test, as in ``studies.yield_locus`` (P packings presheared
+to a critical state, K snapshots each, points at 0.2-0.8 sigma_pre and the control, every
+preparation and curve a stored run in ``OUT/runs``; the locus with the joint bootstrap over the
+packings, :func:`studies.pipeline.runs.evaluate_replicated`) gives tau_c (the locus'
+cohesion) with its interval, and the fitted line tau_c = a + b |f_min| is reported with its
+interval (weighted least squares would need symmetric errors; the line is the ordinary fit, its
+interval from the scatter of the laws about it).
 
-|f_min| at consolidation. A contact loaded to the force F_N and unloaded attracts at most
-|f_min| = (1 + kappa) f0 + kappa F_N (constant-k2 law, kappa = kc (k2 - k1)/(k1 (k2 + kc))).
-The typical contact force at sigma_pre follows from inverting the 2D Love-Weber average below:
-F_N = pi sigma_pre d L_z / (phi Z).
+|f_min| at consolidation: :func:`micro.contact.pull_off_force` of the law at the **measured**
+mean consolidation force F_N of the presheared packings: the largest load each contact has
+carried, k1 delta_max - f0 from its history maximum overlap, averaged over the contacts and
+snapshots (:func:`studies.pipeline.runs.packing_measures`; for kc = 0 the law has no history
+and the pull-off is f0 whatever F_N). The pull-off of a contact is set by the largest overlap
+it reached, not by the force it carries now: in the presheared packings the consolidation
+force is 5-10 times the mean normal force (quick: 2.0e-7 against 3.5e-8 N for kc = 2e8), and
+the cohesion follows |f_min| at the consolidation force (quick, five laws: r = 0.99) far better
+than at the mean normal force (r = 0.66; both reported per law). A contact loaded to F_N and
+unloaded attracts at most |f_min| = (1 + kappa) f0 + kappa F_N (constant-k2 law, kappa =
+kc (k2 - k1)/(k1 (k2 + kc))). The 2D Love-Weber estimate F_N = pi sigma_pre d L_z / (phi Z)
+(:func:`micro.contact.groups.mean_contact_force`) is reported next to it.
 
 Rumpf-type estimate in 2D. If every contact of a packing of area fraction phi and coordination
 Z pulls with the force F, the Love-Weber mean stress (1/2) tr(sigma) = (1/(2 A L_z))
@@ -25,7 +37,7 @@ per area gives the isotropic tensile strength
 
 the 2D counterpart of Rumpf's (1 - eps)/eps F / d^2. On a Mohr-Coulomb locus the cohesion is
 c = sigma_t tan(phi_lin), so the estimate is tau_c,Rumpf = tan(phi_lin) phi Z |f_min| /
-(pi d L_z), drawn beside the DEM points (phi, Z of the presheared packing).
+(pi d L_z), drawn beside the DEM points (phi, Z of the presheared packings).
 
 Writes ``cohesion_vs_adhesion.png``, ``.json``, ``.h5`` and the presheared packing of the most
 adhesive law as VTK (``cohesion_vs_adhesion_strongest_*.vtu``); the last line is a JSON object with
@@ -42,11 +54,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from homogenize.linear_fit import line_fit
-from homogenize.yield_locus import evaluate
-from micro.cli import integer, one_line, run
-from micro.contact import LudingParameters, groups
+from micro.cli import integer, run
+from micro.contact import LudingParameters, groups, pull_off_force
+from micro.dem.engine import Engine
+from micro.dem.scene import Scene
+from micro.dem.state import State
 from micro.dem.vtk import export
-from studies.pipeline.runs import cell_of, preshear_spec, yield_runs
+from studies.pipeline.runs import critical_preshear_spec, evaluate_replicated, replicated_runs
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 
@@ -62,76 +76,94 @@ def laws(quick: bool):
     return [(kc, 5e-9) for kc in kcs] + [(2e8, f0) for f0 in f0s]
 
 
-def law_spec(kc, f0, *, particles, inertial, seed):
-    """The preshear of the law (kc, f0) on the periodic cell at sigma_pre: Luding's law with
-    k1, k2 and e = 0.5, Coulomb mu = 0.5 with k_t = 2/7 k1
+def law_specs(kc, f0, *, particles, inertial, preparations, snapshots, seed):
+    """The preparations (seeds seed, seed + 1, ...) of the law (kc, f0) on the periodic cell at
+    sigma_pre: Luding's law with k1, k2 and e = 0.5, Coulomb mu = 0.5 with k_t = 2/7 k1
     (:func:`studies.pipeline.runs.model_of`)."""
-    return preshear_spec(k1=K1, k2=K2, kc=kc, f0=f0, mu=0.5, particles=particles, seed=seed,
-                         inertial=inertial, sigma_pre=SIGMA_PRE)
+    return [critical_preshear_spec(k1=K1, k2=K2, kc=kc, f0=f0, mu=0.5, particles=particles,
+                                   seed=seed + k, inertial=inertial, sigma_pre=SIGMA_PRE,
+                                   snapshots=snapshots) for k in range(preparations)]
+
+
+def law_row(kc, f0, runs, locus):
+    """One law's row: |f_min| at the measured mean contact force, the packing, the locus."""
+    packing = {key: float(np.mean([p["packing"][key] for p in runs.good]))
+               for key in ("mean_consolidation_force", "mean_normal_force", "coordination",
+                           "area_fraction")}
+    scene = Scene.from_json(runs.good[0]["scene_json"])
+    d, lz = scene.particles.mean_diameter, scene.particles.thickness
+    params = LudingParameters(k1=K1, k2=K2, kc=kc, f0=f0)
+    preload = packing["mean_consolidation_force"]
+    f_min = float(pull_off_force(params, preload))
+    phi, coordination = packing["area_fraction"], packing["coordination"]
+    rumpf = np.tan(np.radians(locus.phi_lin)) * phi * coordination * f_min / (np.pi * d * lz)
+    test = runs.test
+    return {"kc": kc, "f0": f0, "kappa": params.kappa, "f_min": f_min,
+            "contact_force": preload, "mean_normal_force": packing["mean_normal_force"],
+            "f_min_at_mean_normal_force": float(pull_off_force(
+                params, max(packing["mean_normal_force"], 0.0))),
+            "love_weber_contact_force": groups.mean_contact_force(SIGMA_PRE, d, lz, phi,
+                                                                  coordination),
+            "area_fraction": phi, "coordination": coordination, "cohesion": locus.cohesion,
+            "cohesion_interval": locus.cohesion_interval, "phi_lin": locus.phi_lin,
+            "phi_lin_interval": locus.phi_lin_interval, "rumpf_cohesion": float(rumpf),
+            "case": locus.case, "flags": list(test.flags), "preparations": len(runs.good),
+            "shear_points": test.shear_points, "preshear": (test.sigma_pre, test.tau_pre),
+            "control": (test.control.sigma, test.control.tau)}
 
 
 def main(argv=None):
     arguments = parser("python -m studies.cohesion_vs_adhesion", __doc__.splitlines()[0],
                        "results/cohesion_vs_adhesion")
+    arguments.add_argument("--particles", type=integer(16, 20000), default=None,
+                           help="discs per periodic cell (default: 2000; quick 100)")
+    arguments.add_argument("--preparations", type=integer(1, 64), default=None,
+                           help="independent packings per law (default: 3; quick 2)")
+    arguments.add_argument("--snapshots", type=integer(1, 32), default=2,
+                           help="snapshots of each steady preshear, 0.2 strain apart "
+                                "(default: %(default)s)")
     arguments.add_argument("--seed", type=integer(0), default=1,
-                           help="packing seed (every law)")
+                           help="seed of the first packing of every law")
     add_run_options(arguments, store=True)
     options = arguments.parse_args(argv)
-    particles = by_mode(options, 200, 100)
-    inertial = by_mode(options, 1e-3, 1e-2)
+    particles = options.particles if options.particles is not None else \
+        by_mode(options, 2000, 100)
+    preparations = options.preparations if options.preparations is not None else \
+        by_mode(options, 3, 2)
+    inertial = 1e-2
     start = time.perf_counter()
     chosen = laws(options.quick)
-    specs = [law_spec(kc, f0, particles=particles, inertial=inertial, seed=options.seed)
-             for kc, f0 in chosen]
+    loci = [law_specs(kc, f0, particles=particles, inertial=inertial,
+                      preparations=preparations, snapshots=options.snapshots,
+                      seed=options.seed) for kc, f0 in chosen]
     with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
-        tests = yield_runs(runner, specs, FRACTIONS, by_mode(options, 0.3, 0.2))
-    rows, failures = [], []
-    for (kc, f0), spec, test, index in zip(chosen, specs, tests, range(len(tests))):
-        # a failed run or a rejected locus is a result: reported, and left out of the fit
-        why = next((r["failed"] for r in (test.pre, *test.points) if "failed" in r), None)
-        try:
-            # only the linearised locus (c, phi_lin) is used here, not the steady-state circle,
-            # so a preshear point above the fitted locus is accepted (its case is recorded)
-            locus = None if why else evaluate(test.preshear, test.shear_points,
-                                              above_tolerance=np.inf)
-        except ValueError as error:
-            why = f"locus rejected: {one_line(error)}"
+        tests = replicated_runs(runner, loci, FRACTIONS)
+    rows, failures, strongest = [], [], None
+    for (kc, f0), runs in zip(chosen, tests):
+        # a failed run or a rejected locus is a result: reported, and left out of the fit;
+        # only the linearised locus (c, phi_lin) is used here, not the steady-state circle, so
+        # a preshear point above the fitted locus is accepted (its case and flags recorded)
+        locus, why = (evaluate_replicated(runs.test, above_tolerance=np.inf)
+                      if runs.test is not None else (None, runs.failed))
         if why:
             failures.append({"kc": kc, "f0": f0, "why": why})
             print(f"kc = {kc:.1e} N/m, f0 = {f0:.1e} N: no locus ({why})")
             continue
-        cell = cell_of(spec.params)
-        record = test.record
-        late = record["strain"] >= 0.5 * record["strain"][-1]
-        coordination = float(record["coordination"][late].mean())
-        height = float(record["height"][-1])
-        packing = cell.scene.particles
-        width = float(cell.scene.box.length[0])
-        phi = float(np.pi * np.sum(packing.radius**2)) / (width * height)
-        d, lz = packing.mean_diameter, packing.thickness
-        params = LudingParameters(k1=K1, k2=K2, kc=kc, f0=f0)
-        preload = groups.mean_contact_force(SIGMA_PRE, d, lz, phi, coordination)
-        f_min = groups.pull_off(params, preload, constant_k2=True)
-        rumpf = np.tan(np.radians(locus.phi_lin)) * phi * coordination * f_min / (
-            np.pi * d * lz)
-        rows.append({"kc": kc, "f0": f0, "kappa": params.kappa, "f_min": f_min,
-                     "contact_force": preload, "area_fraction": phi,
-                     "coordination": coordination, "cohesion": locus.cohesion,
-                     "cohesion_interval": locus.cohesion_interval,
-                     "phi_lin": locus.phi_lin, "rumpf_cohesion": float(rumpf),
-                     "case": locus.case,
-                     "shear_points": test.shear_points, "preshear": test.preshear,
-                     "yield_test_index": index})
-        print(f"kc = {kc:.1e} N/m, f0 = {f0:.1e} N: |f_min| = {f_min:.3g} N, "
-              f"tau_c = {locus.cohesion:.0f} Pa (Rumpf {rumpf:.0f} Pa)")
+        rows.append(law_row(kc, f0, runs, locus))
+        if strongest is None or rows[-1]["f_min"] > strongest[0]:
+            strongest = (rows[-1]["f_min"], runs)
+        print(f"kc = {kc:.1e} N/m, f0 = {f0:.1e} N: |f_min| = {rows[-1]['f_min']:.3g} N, "
+              f"tau_c = {locus.cohesion:.0f} Pa (Rumpf {rows[-1]['rumpf_cohesion']:.0f} Pa)")
+    settings = {"particles": particles, "preparations": preparations,
+                "snapshots": options.snapshots, "inertial_number": inertial,
+                "sigma_pre": SIGMA_PRE}
     out = output_folder(options.out)   # the runs are in OUT/runs; the results only now
     if len(rows) < 3:
         relation = {"why": f"{len(rows)} of {len(chosen)} laws gave a locus; the line needs 3",
                     "points": len(rows)}
         write_json(out / "cohesion_vs_adhesion.json", {
             "rows": rows, "failures": failures, "relation": relation,
-            "wall_seconds": time.perf_counter() - start, "particles": particles,
-            "inertial_number": inertial,
+            "wall_seconds": time.perf_counter() - start, "settings": settings,
             "runs": {"computed": runner.computed, "reused": runner.reused}})
         print(f"no relation: {relation['why']}")
         headline(relation)
@@ -158,8 +190,9 @@ def main(argv=None):
     axis.legend(fontsize=7.5)
     figure.savefig(out / "cohesion_vs_adhesion.png", dpi=130)
     plt.close(figure)
-    strongest = max(range(len(rows)), key=lambda k: rows[k]["f_min"])
-    engine = tests[rows[strongest]["yield_test_index"]].preshear_engine()
+    first = strongest[1].good[0]
+    scene = Scene.from_json(first["scene_json"])
+    engine = Engine(scene, state=State.from_arrays(scene, first["snapshots"]["0"]))
     engine.advance(1, observe=True)
     export(engine, out, stem="cohesion_vs_adhesion_strongest")
     with h5py.File(out / "cohesion_vs_adhesion.h5", "w") as handle:
@@ -170,8 +203,7 @@ def main(argv=None):
     write_json(out / "cohesion_vs_adhesion.json", {"rows": rows, "failures": failures,
                                                    "relation": relation,
                                                    "wall_seconds": elapsed,
-                                                   "particles": particles,
-                                                   "inertial_number": inertial,
+                                                   "settings": settings,
                                                    "runs": {"computed": runner.computed,
                                                             "reused": runner.reused}})
     print(f"tau_c = ({fit.intercept:.0f} +- {fit.t * fit.intercept_stderr:.0f}) Pa + "

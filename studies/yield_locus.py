@@ -49,14 +49,13 @@ import h5py
 import matplotlib.pyplot as plt
 import numpy as np
 
-from homogenize.yield_locus import evaluate
-from micro.cli import integer, one_line, real, run
+from micro.cli import integer, real, run
 from micro.contact.presets import DEFAULT_F0, TABLE1
 from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.dem.vtk import export
-from studies.pipeline.runs import critical_preshear_spec, replicated_runs
+from studies.pipeline.runs import critical_preshear_spec, evaluate_replicated, replicated_runs
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 
@@ -66,9 +65,6 @@ EXPERIMENT = {"phi": 26.0, "cohesion": 3090.0}
 ORIGINAL_KC8E8 = {"phi": 20.0, "cohesion": 1130.0}
 SIGMA_PRE = 3e3
 FRACTIONS = (0.2, 0.4, 0.6, 0.8)
-#: how far above the line through the points the preshear point may lie and still get the
-#: fallback circle, in combined standard errors (module docstring)
-ABOVE_ERRORS = 3.0
 
 
 def law_list(text: str) -> list[str]:
@@ -87,21 +83,6 @@ def preparation_specs(law, *, particles, inertial, kappa_s, preparations, snapsh
                                    particles=particles, seed=seed + k, inertial=inertial,
                                    kappa_s=kappa_s, sigma_pre=SIGMA_PRE, snapshots=snapshots)
             for k in range(preparations)]
-
-
-def locus_of(test):
-    """(locus, None) or (None, why not): the evaluation of a replicated test (module
-    docstring)."""
-    preparations = test.points[0].values.shape[0]
-    common = preparations >= 2
-    spread = test.preshear_spread
-    try:
-        return evaluate((test.sigma_pre, test.tau_pre), test.shear_points,
-                        replicates=test.replicates(), common_seeds=common,
-                        preshear_replicates=np.array(test.tau_pre_values) if common else None,
-                        above_tolerance=ABOVE_ERRORS * spread if spread else 0.0), None
-    except ValueError as error:         # homogenize's checks: the locus is rejected
-        return None, f"locus rejected: {one_line(error)}"
 
 
 def _ci(interval):
@@ -132,7 +113,8 @@ def law_result(runs, locus, why, *, particles, inertial, kappa_s):
         "preshear_offset_standard_errors": test.preshear_offset,
         "steady_strain": float(np.mean([c.strain for c in test.critical])),
         "steady_strains": [c.strain for c in test.critical],
-        "dimensionless_groups": groups, "scaling": runs.good[0]["scaling"]})
+        "dimensionless_groups": groups, "scaling": runs.good[0]["scaling"],
+        **packing_means(runs)})
     if locus is None:
         return {**out, "failed": why}
     out.update({
@@ -146,6 +128,15 @@ def law_result(runs, locus, why, *, particles, inertial, kappa_s):
         "case": locus.case, "interval_method": locus.interval_method,
         "cohesion_over_sigma_pre": locus.cohesion / test.sigma_pre})
     return out
+
+
+def packing_means(runs) -> dict:
+    """The presheared packings' mean normal contact force [N], coordination number and area
+    fraction, averaged over the good preparations and their snapshots
+    (:func:`studies.pipeline.runs.packing_measures`)."""
+    return {key: float(np.mean([p["packing"][key] for p in runs.good]))
+            for key in ("mean_normal_force", "mean_consolidation_force", "coordination",
+                        "area_fraction")}
 
 
 def plot_loci(results, tests, path):
@@ -166,9 +157,11 @@ def plot_loci(results, tests, path):
             axis.errorbar(point.sigma, point.tau, yerr=[[point.tau - lo], [hi - point.tau]]
                           if math.isfinite(lo) else None, fmt="s" if point.control else "o",
                           color=color, mfc="none" if point.control else color, ms=6, capsize=2)
-        axis.plot(test.sigma_pre, test.tau_pre, "*", color=color, ms=10)
         if "phi_lin" not in row:
+            axis.plot(test.sigma_pre, test.tau_pre, "*", color=color, ms=10,
+                      label=f"{name}: no locus ({row['failed'].split(':')[0]})")
             continue
+        axis.plot(test.sigma_pre, test.tau_pre, "*", color=color, ms=10)
         axis.plot(sigma, row["cohesion"] + sigma * math.tan(math.radians(row["phi_lin"])), "-",
                   color=color, lw=1, label=f"{name}: phi_lin = {row['phi_lin']:.1f} deg, "
                                            f"c = {row['cohesion']:.0f} Pa")
@@ -285,7 +278,8 @@ def main(argv=None):
         runs_by_law = dict(zip(options.laws, replicated_runs(runner, loci, FRACTIONS)))
     results, tests = {}, {}
     for name, runs in runs_by_law.items():
-        locus, why = locus_of(runs.test) if runs.test is not None else (None, runs.failed)
+        locus, why = evaluate_replicated(runs.test) if runs.test is not None else \
+            (None, runs.failed)
         if runs.test is not None:
             tests[name] = runs.test
         results[name] = law_result(runs, locus, why, particles=settings["particles"],

@@ -99,7 +99,7 @@ class Engine:
             t0 = _time.perf_counter()
             code, done, bad = self._kernel(
                 phase, remaining, observe, self.threads, s.position, s.velocity, s.force,
-                s.radius, s.mass, s.inv_mass, s.omega, s.torque, s.inv_inertia, s.angle,
+                s.radius, s.mass, s.inv_mass, s.mobility, s.omega, s.torque, s.inv_inertia, s.angle,
                 s.displacement, s.pair_i, s.pair_j, s.delta_max, s.spring, s.rolling_spring,
                 s.wall_w, s.wall_i, s.wall_delta_max, s.wall_spring, s.wall_rolling_spring,
                 s.wall_normal, s.wall_offset, s.wall_velocity, s.wall_servo, s.wall_force,
@@ -176,7 +176,9 @@ class Engine:
     def stress(self) -> np.ndarray:
         """Contact stress tensor of the box (Love-Weber, compression positive) [Pa]:
         sigma_ab = sum_c f_a l_b / (A L_z) from the last observed step (kinetic part not
-        included)."""
+        included). The sum runs over every computed contact: those between a free particle and
+        a member of a frozen or driven group count like any other (the group's discs are in
+        the box); pairs of two group members are not computed and do not count."""
         area = (self.state.box[2] * self.state.box[3] if all(self.scene.box.periodic)
                 else self.packing_area())
         return self.observables[:4].reshape(2, 2) / (area * self.scene.particles.thickness)
@@ -195,6 +197,15 @@ class Engine:
                     length[axis] = (s.position[:, axis].max() - s.position[:, axis].min()
                                     + 2 * s.radius.max())
         return float(np.prod(length))
+
+    def group_force(self, name: str) -> np.ndarray:
+        """(F_x, F_y) [N]: the sum of the contact forces on the members of the group ``name``
+        (:class:`micro.dem.scene.ParticleGroup`) at the last step, i.e. the force the free
+        particles exert on it (the drag on a rough wall; minus the force it exerts on them).
+        Gravity is not included (it acts on no group member); contacts between members are
+        not computed. Zero before the first step of a fresh engine."""
+        index = np.array(self.scene.group(name).indices, dtype=np.int64)
+        return self.state.force[index].sum(axis=0)
 
     def wall_stress(self) -> np.ndarray:
         """Normal and tangential stress on each wall [Pa] (normal: compression positive), over
@@ -249,6 +260,10 @@ class Engine:
             row[f"wall{k}_force_y"] = float(s.wall_force[k, 1])
             row[f"wall{k}_normal_stress"] = float(ws[k, 0])
             row[f"wall{k}_shear_stress"] = float(ws[k, 1])
+        for group in self.scene.groups:
+            force = self.group_force(group.name)
+            row[f"group_{group.name}_force_x"] = float(force[0])
+            row[f"group_{group.name}_force_y"] = float(force[1])
         return row
 
     # ---- runs with files ------------------------------------------------------------------
@@ -333,9 +348,10 @@ class Engine:
         Carried from ``arrays``: positions, velocities, spins, forces, neighbour lists and
         contact history, wall positions, velocities and extents, the box (current height and
         Lees-Edwards offset), the clock and step, skin and explode fraction. From ``scene``:
-        the contact law, the servo table (so a new servo target takes effect), the time step
-        and the Lees-Edwards image velocity (its shear rate times the current height; 0
-        without Lees-Edwards).
+        the contact law, the servo table (so a new servo target takes effect), the time step,
+        the Lees-Edwards image velocity (its shear rate times the current height; 0
+        without Lees-Edwards) and the particle groups (the members' prescribed velocities and
+        spins are set; contacts between members, and of members with walls, are dropped).
 
         ``history``: "keep" continues the contacts as they are; "reset" sets the plastic
         memory delta_max of every pair and wall contact to 0 (virgin loading from here, e.g.

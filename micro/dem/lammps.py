@@ -22,13 +22,15 @@ m = pi r^2 rho, rho per area):
 
 * ``"disc"`` (default, what LAMMPS 2D granular inputs use, and what :func:`write_lammps_data`
   writes): the column is mass per area; a disc of thickness L_z has density rho / L_z.
-* ``"sphere"``: the column is mass per volume (read_data's default): m = 4/3 pi r^3 rho; the
-  toolkit's discs have one density, so this needs equal radii (then density = 4 r rho /
-  (3 L_z)).
+* ``"sphere"``: the column is mass per volume (read_data's default): m = 4/3 pi r^3 rho; a disc
+  of thickness L_z gets the same mass with the density 4 r rho / (3 L_z) (one per disc when the
+  radii differ).
 
-One density for all particles (per-particle density is not supported yet: a file with several
-is refused). ``thickness`` L_z [m] defaults to one length unit of the file (LAMMPS' 2D stresses
-are per unit thickness, so with L_z = 1 unit the stresses of both codes compare directly).
+The disc densities become one density (a float) when they are all equal (to 1e-12), else one
+per particle (:class:`~micro.dem.scene.Particles` with a density array; masses rho_i pi r_i^2
+L_z). ``thickness`` L_z [m] defaults to one length unit of the file (LAMMPS' 2D stresses are
+per unit thickness, so with L_z = 1 unit the stresses of both codes compare directly).
+:func:`write_lammps_data` writes one density column value per atom.
 
 Units (``units``, LAMMPS ``units`` styles): ``si``; ``cgs`` (cm, g, s); ``micro`` (um,
 picogram, us). Every value is converted to SI on reading and from SI on writing.
@@ -166,22 +168,22 @@ def read_lammps_data(path, *, units: str = "si", density: str = "disc",
         raise ParameterError(str(path), "atoms at different z",
                              "2D discs in one plane (every z equal; no 3D engine room yet)")
     rho = table[:, 3] * mass / length**3
-    if np.ptp(rho) > 1e-12 * float(np.abs(rho).max()):
-        raise ParameterError(str(path), "several densities",
-                             "one density for all atoms (per-particle density is not "
-                             "supported yet)")
+    if np.any(rho <= 0):
+        number, raw, _ = rows[int(order[np.flatnonzero(rho <= 0)[0]])]
+        raise _bad(path, number, raw, "a density > 0")
     lz = length if thickness is None else float(thickness)
     if not lz > 0:
         raise ParameterError("thickness", thickness, "> 0 [m]")
     if density == "disc":
-        disc_density = float(rho[0]) * length / lz        # mass per area / L_z
+        per_disc = rho * length / lz                      # mass per area / L_z
     else:
-        if np.ptp(radius) > 1e-12 * float(radius.max()):
-            raise ParameterError("density", density,
-                                 "'disc' for discs of several radii (a sphere's mass grows "
-                                 "with r^3, a disc's with r^2: per-particle masses are not "
-                                 "supported yet)")
-        disc_density = 4.0 * float(radius[0]) * float(rho[0]) / (3.0 * lz)
+        per_disc = 4.0 * radius * rho / (3.0 * lz)        # the sphere's mass m = 4/3 pi r^3 rho
+    if np.ptp(per_disc) <= 1e-12 * float(per_disc.max()):
+        # one density (as the file's first atom gives it, the same arithmetic as one value)
+        disc_density = (float(rho[0]) * length / lz if density == "disc"
+                        else 4.0 * float(radius[0]) * float(rho[0]) / (3.0 * lz))
+    else:
+        disc_density = per_disc
     (xlo, xhi), (ylo, yhi) = ([float(v) * length for v in header[k][0]] for k in ("x", "y"))
     tilt = 0.0
     if "tilt" in header:
@@ -237,15 +239,18 @@ def write_lammps_data(path, scene: Scene, state=None, *, units: str = "si",
                       title: str = "cohesive-powder-toolkit discs") -> None:
     """Write the discs of ``scene`` (or of ``state``, a :class:`~micro.dem.state.State` of
     it: current positions, velocities, spins, box height and Lees-Edwards offset) as a LAMMPS
-    data file, density column = mass per area (the ``disc`` convention: in LAMMPS use
-    ``set type 1 density/disc <that value>`` after ``read_data``), atom type 1, ids 1..n."""
+    data file, density column = mass per area rho_i L_z of each disc (the ``disc``
+    convention: in LAMMPS use ``set type 1 density/disc <that value>`` after ``read_data``
+    for one density; with several, ``set atom <id> density/disc``), atom type 1, ids
+    1..n. Particle groups do not travel (a data file has no section for them)."""
     length, mass, time = _units(units)
     if not all(scene.box.periodic):
         raise ParameterError("scene", scene, "a doubly periodic scene (walls have no data-file "
                                              "form)")
     p = scene.particles
     position, velocity, omega, box, offset = _state_arrays(scene, state)
-    area_density = p.density * p.thickness / (mass / length**2)
+    area_density = np.broadcast_to(np.asarray(p.density) * p.thickness / (mass / length**2),
+                                   (p.count,))
     lo, size = box[:2] / length, box[2:] / length
     tilt = _tilt(offset, box[2]) / length
     half = 0.5 * p.thickness / length
@@ -255,7 +260,7 @@ def write_lammps_data(path, scene: Scene, state=None, *, units: str = "si",
              f"{-half:.17g} {half:.17g} zlo zhi",
              f"{tilt:.17g} 0 0 xy xz yz", "", "Atoms # sphere", ""]
     for k in range(p.count):
-        lines.append(f"{k + 1} 1 {2 * p.radius[k] / length:.17g} {area_density:.17g} "
+        lines.append(f"{k + 1} 1 {2 * p.radius[k] / length:.17g} {float(area_density[k]):.17g} "
                      f"{position[k, 0] / length:.17g} {position[k, 1] / length:.17g} 0")
     lines += ["", "Velocities", ""]
     for k in range(p.count):

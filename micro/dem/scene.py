@@ -7,9 +7,11 @@ parameter, its value and the allowed range) and can audit its own effects
 (:meth:`Scene.audit`).
 
 Conventions (docs/physics.md sections 1 and 2): 2D discs of out-of-plane thickness ``thickness`` (L_z, default
-the mean diameter), mass m = rho pi r^2 L_z, moment of inertia I = m r^2 / 2; positions have
-shape (n, dim) so that 3D spheres use the same layout (only dim = 2 kernels exist so far).
-Compression is positive; the contact normal n points from j to i.
+the mean diameter), mass m_i = rho_i pi r_i^2 L_z (one density for all or one per particle),
+moment of inertia I = m r^2 / 2; positions have shape (n, dim) so that 3D spheres use the same
+layout (only dim = 2 kernels exist so far). Compression is positive; the contact normal n points
+from j to i. :class:`ParticleGroup` makes particles kinematic: frozen (at rest) or driven (a
+prescribed constant velocity and spin), e.g. the glued discs of a rough wall.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 import warnings
 from dataclasses import dataclass, field
 
@@ -154,19 +157,42 @@ class SizeDistribution:
         return out
 
 
+def _density(value, n: int):
+    """``value`` as a density [kg/m^3]: a float > 0, or a read-only float array of n values
+    > 0 (one per particle); ParameterError naming ``density`` (or ``density[i]``) otherwise."""
+    try:
+        rho = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError("density", value, "a density > 0 [kg/m^3] or an array of n = "
+                             f"{n} of them") from None
+    if rho.ndim == 0:
+        return positive("density", float(rho))
+    if rho.ndim != 1 or rho.shape[0] != n:
+        raise ParameterError("density", f"array of shape {rho.shape}",
+                             f"a float or an array of length n = {n} (one per particle)")
+    rho = np.array(finite_array("density", rho, ndim=1), dtype=float)
+    if (rho <= 0).any():
+        index = int(np.flatnonzero(rho <= 0)[0])
+        raise ParameterError(f"density[{index}]", float(rho[index]), "> 0 [kg/m^3]")
+    rho.setflags(write=False)
+    return rho
+
+
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class Particles:
     """Discs: positions (n, dim) [m], radii (n,) [m], density [kg/m^3], thickness L_z [m].
 
-    ``thickness=None`` takes the mean diameter. Mass m = rho pi r^2 L_z [kg]; moment of
-    inertia I = m r^2 / 2 [kg m^2] (solid disc). Velocities [m/s] and angular velocities
-    [rad/s] default to zero.
+    ``density`` is one value rho for all discs (a float) or one per disc rho_i (an array of
+    length n, kept read-only; e.g. tracer discs of another material, or a LAMMPS data file with
+    several densities). ``thickness=None`` takes the mean diameter. Mass m_i = rho_i pi r_i^2
+    L_z [kg]; moment of inertia I_i = m_i r_i^2 / 2 [kg m^2] (solid disc). Velocities [m/s]
+    and angular velocities [rad/s] default to zero.
     """
 
     position: np.ndarray
     radius: np.ndarray
-    density: float = TIO2_DENSITY
+    density: float | np.ndarray = TIO2_DENSITY
     thickness: float | None = None
     velocity: np.ndarray | None = None
     angular_velocity: np.ndarray | None = None
@@ -183,7 +209,7 @@ class Particles:
         if (rad <= 0).any():
             index = int(np.flatnonzero(rad <= 0)[0])
             raise ParameterError(f"radius[{index}]", float(rad[index]), "> 0")
-        positive("density", self.density)
+        density = _density(self.density, pos.shape[0])
         thickness = 2.0 * float(rad.mean()) if self.thickness is None else positive(
             "thickness", self.thickness)
         vel = np.zeros_like(pos) if self.velocity is None else finite_array(
@@ -201,7 +227,7 @@ class Particles:
             value = np.array(value, dtype=float)
             value.setflags(write=False)
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "density", float(self.density))
+        object.__setattr__(self, "density", density)
         object.__setattr__(self, "thickness", thickness)
 
     @property
@@ -213,8 +239,21 @@ class Particles:
         return self.position.shape[1]
 
     @property
+    def uniform_density(self) -> bool:
+        """True when one density (a float) holds for all discs."""
+        return isinstance(self.density, float)
+
+    @property
+    def mean_density(self) -> float:
+        """The density of the whole packing [kg/m^3]: rho for one density, else the
+        volume-weighted mean sum(rho_i r_i^2) / sum(r_i^2) (total mass over total volume)."""
+        if self.uniform_density:
+            return self.density
+        return float(np.sum(self.density * self.radius**2) / np.sum(self.radius**2))
+
+    @property
     def mass(self) -> np.ndarray:
-        """m = rho pi r^2 L_z [kg]."""
+        """m_i = rho_i pi r_i^2 L_z [kg]."""
         return self.density * math.pi * self.radius**2 * self.thickness
 
     @property
@@ -450,6 +489,83 @@ class LeesEdwards:
 
 
 # ---------------------------------------------------------------------------------------------
+#: the kinds of :class:`ParticleGroup`
+GROUP_KINDS = ("frozen", "driven")
+
+
+@dataclass(frozen=True)
+class ParticleGroup:
+    """Kinematic particles: a named set of discs whose motion is prescribed, not integrated.
+
+    Every member moves with the constant ``velocity`` (v_x, v_y) [m/s] and spins with the
+    constant ``angular_velocity`` omega [rad/s] (each member about its own centre), whatever
+    the forces on it: x_i(t) = x_i(0) + v t, omega_i(t) = omega. A group with v = 0 and
+    omega = 0 is ``frozen`` (LAMMPS ``fix freeze``; a fixed rough wall of glued discs), any
+    other is ``driven`` (LIGGGHTS / LAMMPS ``fix move linear``: a rough wall sliding rigidly).
+    The group's velocity and spin replace the members' initial ones from
+    :class:`Particles`.
+
+    What the engine does with a member (docs/dem.md, "Particle groups"):
+
+    * integrator: no acceleration (no contact force, gravity or damping term): the half kick
+      is v <- v + (dt/2) mobility_i (F_i / m_i + g) with mobility_i = 0 (1 for free particles);
+    * contacts with free particles: computed with the same law; the member acts as a body of
+      infinite mass, so the dashpots use m_eff = m_j of the free partner j (as a wall);
+    * contacts between two members (of the same or different groups) and between a member
+      and a wall are not computed (two kinematic bodies: their force would move nothing);
+    * the Lees-Edwards height servo does not move members affinely, and a member crossing a
+      Lees-Edwards boundary keeps its velocity (its position is wrapped as an image);
+    * the contact force the free particles exert on the group is
+      :meth:`micro.dem.engine.Engine.group_force` (the drag on a rough wall); these contacts
+      are contacts in the box and count in :meth:`~micro.dem.engine.Engine.stress`.
+
+    ``indices``: the members (particle indices, each once); a particle belongs to at most one
+    group (:class:`Scene` checks the indices against the particles). Part of the scene, so its
+    JSON, hence every checkpoint, carries the groups.
+    """
+
+    name: str
+    indices: tuple
+    velocity: tuple[float, float] = (0.0, 0.0)
+    angular_velocity: float = 0.0
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not re.fullmatch(r"[A-Za-z0-9_-]+", self.name):
+            raise ParameterError("name", self.name, "a non-empty string of letters, digits, '_' "
+                                 "and '-' (it names the group's columns in the time series)")
+        index = np.asarray(self.indices)
+        if index.ndim != 1 or index.size == 0 or not (
+                np.issubdtype(index.dtype, np.integer) and not index.dtype == np.bool_):
+            raise ParameterError("indices", self.indices,
+                                 "a non-empty sequence of particle indices (ints)")
+        if (index < 0).any():
+            k = int(np.flatnonzero(index < 0)[0])
+            raise ParameterError(f"indices[{k}]", int(index[k]), ">= 0 (a particle index)")
+        unique, counts = np.unique(index, return_counts=True)
+        if (counts > 1).any():
+            twice = int(unique[counts > 1][0])
+            raise ParameterError("indices", f"particle {twice} listed {int(counts.max())} times",
+                                 "each particle once")
+        v = finite_array("velocity", self.velocity, ndim=1)
+        if v.shape != (2,):
+            raise ParameterError("velocity", self.velocity, "a 2-vector (v_x, v_y) [m/s]")
+        object.__setattr__(self, "indices", tuple(int(i) for i in index))
+        object.__setattr__(self, "velocity", tuple(float(c) for c in v))
+        object.__setattr__(self, "angular_velocity",
+                           finite("angular_velocity", self.angular_velocity))
+
+    @property
+    def kind(self) -> str:
+        """"frozen" (v = 0 and omega = 0) or "driven"."""
+        moving = self.velocity != (0.0, 0.0) or self.angular_velocity != 0.0
+        return "driven" if moving else "frozen"
+
+    @property
+    def count(self) -> int:
+        return len(self.indices)
+
+
+# ---------------------------------------------------------------------------------------------
 def kernel_contact_model(contact: ContactModel, effects: Effects) -> ContactModel:
     """``contact`` as the kernels see it after applying ``effects``: the normal law's
     ``with_effects`` (adhesion off: f0 = 0 and Luding's kc = 0; plasticity off: k2 = k1;
@@ -540,6 +656,10 @@ class Scene:
         Verlet skin; default 0.1 mean diameter.
     explode_fraction : float
         A particle moving more than this fraction of its radius in one step stops the run.
+    name : str
+    groups : tuple of ParticleGroup
+        Frozen and driven particles (:class:`ParticleGroup`); unique names, each particle in
+        at most one group. Default: none (every particle free).
     """
 
     particles: Particles
@@ -555,6 +675,7 @@ class Scene:
     skin: float | None = None
     explode_fraction: float = 0.2
     name: str = "scene"
+    groups: tuple = ()
 
     def __post_init__(self):
         if not isinstance(self.particles, Particles):
@@ -601,6 +722,7 @@ class Scene:
         if g.shape != (2,):
             raise ParameterError("gravity", self.gravity, "a 2-vector [m/s^2]")
         object.__setattr__(self, "gravity", tuple(float(c) for c in g))
+        object.__setattr__(self, "groups", self._checked_groups())
         positive("steps_per_contact", self.steps_per_contact)
         if self.steps_per_contact < DEFAULT_STEPS_PER_CONTACT:
             # an explicit, coarser step (e.g. a peer code's t_c / 44): allowed, said, recorded
@@ -628,6 +750,54 @@ class Scene:
                             steps_per_contact=self.steps_per_contact,
                             rotation=eff.rotation, force=self.force_dt)
             object.__setattr__(self, "dt", float(self.dt))
+
+    def _checked_groups(self) -> tuple:
+        """The groups as a tuple; ParameterError for a non-group, a repeated name, an index
+        beyond the particles, a particle in two groups, or a spin without rotation."""
+        groups = tuple(self.groups)
+        n = self.particles.count
+        owner = np.full(n, -1, dtype=np.int64)
+        names = {}
+        for k, group in enumerate(groups):
+            if not isinstance(group, ParticleGroup):
+                raise ParameterError(f"groups[{k}]", group, "a ParticleGroup instance")
+            if group.name in names:
+                raise ParameterError(f"groups[{k}].name", group.name,
+                                     f"a name no other group has (groups[{names[group.name]}] "
+                                     "has it)")
+            names[group.name] = k
+            index = np.array(group.indices, dtype=np.int64)
+            if index.max() >= n:
+                raise ParameterError(f"groups[{k}].indices", int(index.max()),
+                                     f"particle indices < n = {n}")
+            taken = owner[index] >= 0
+            if taken.any():
+                i = int(index[taken][0])
+                raise ParameterError(f"groups[{k}].indices", i,
+                                     f"particles of no other group (particle {i} is in group "
+                                     f"'{groups[owner[i]].name}')")
+            owner[index] = k
+            if group.angular_velocity != 0.0 and not self.effects.rotation:
+                raise ParameterError(f"groups[{k}].angular_velocity", group.angular_velocity,
+                                     "0 when effects.rotation is off (no spins are integrated)")
+        return groups
+
+    def group(self, name: str) -> ParticleGroup:
+        """The group called ``name``."""
+        for group in self.groups:
+            if group.name == name:
+                return group
+        raise ParameterError("group", name, "the name of one of the scene's groups ("
+                             + (", ".join(repr(g.name) for g in self.groups) or "none") + ")")
+
+    @property
+    def mobility(self) -> np.ndarray:
+        """(n,) per particle: 1.0 for a free particle, 0.0 for a member of a group (frozen or
+        driven): the factor of the accelerations in the integrator (:class:`ParticleGroup`)."""
+        out = np.ones(self.particles.count)
+        for group in self.groups:
+            out[list(group.indices)] = 0.0
+        return out
 
     def _wall_kernel_contact(self, index: int, wall: Wall) -> ContactModel:
         """The wall law of ``wall`` as the kernel sees it: the effects applied, composed in
@@ -794,7 +964,7 @@ class Scene:
                "gravity_bond_number": f_pull / (m * g) if g > 0 else math.inf,
                "stiffness_number": groups.stiffness_number(n.k1, sigma, p.thickness)
                if sigma > 0 else math.inf,
-               "inertial_number": groups.inertial_number(shear_rate, d, p.density, sigma)
+               "inertial_number": groups.inertial_number(shear_rate, d, p.mean_density, sigma)
                if sigma > 0 else math.inf,
                "dt": self.dt, "critical_time_step": self.critical_time_step}
         notes = []
@@ -882,9 +1052,14 @@ class Scene:
         data = json.loads(text)
         contact = contact_from_dict(data["contact"])
         p = data["particles"]
-        particles = Particles(np.array(p["position"]), np.array(p["radius"]), p["density"],
+        density = p["density"]
+        particles = Particles(np.array(p["position"]), np.array(p["radius"]),
+                              np.array(density) if isinstance(density, list) else density,
                               p["thickness"], np.array(p["velocity"]),
                               np.array(p["angular_velocity"]))
+        # a file written before particle groups has none
+        groups = tuple(ParticleGroup(g["name"], tuple(g["indices"]), tuple(g["velocity"]),
+                                     g["angular_velocity"]) for g in data.get("groups", ()))
         walls = tuple(Wall(tuple(w["normal"]), w["offset"], tuple(w["velocity"]),
                            None if w["servo"] is None else Servo(**w["servo"]), w["length"],
                            None if w.get("extent") is None else tuple(w["extent"]),
@@ -900,7 +1075,7 @@ class Scene:
                    gravity=tuple(data["gravity"]), dt=data["dt"],
                    steps_per_contact=data["steps_per_contact"], force_dt=True,
                    skin=data["skin"], explode_fraction=data["explode_fraction"],
-                   name=data["name"])
+                   name=data["name"], groups=groups)
 
     def replace(self, **changes) -> "Scene":
         """A copy with some fields changed (re-validated); dt is re-derived unless given."""

@@ -7,6 +7,8 @@ array                shape               present when
 ===================  ==================  ===========================================
 position, velocity   (n, 2) m, m/s       always
 force                (n, 2) N            always (F^n, needed by the first half kick)
+mobility             (n,) -              always: 1 free, 0 in a frozen / driven group
+                                         (from the scene, not checkpointed)
 omega, torque        (n, 1) rad/s, N m   effects.rotation
 angle                (n, 1) rad          effects.rotation (accumulated rotation)
 pair_i, pair_j       (P,) int64          always (Verlet list, sorted by key i n + j)
@@ -19,6 +21,11 @@ wall_servo           (W, 7)              per wall: [servo active, F* N, dt/tau, 
                                          finite, s_lo m, s_hi m] (columns 4-6: the
                                          current extent of a finite wall, finite = 1)
 ===================  ==================  ===========================================
+
+``mobility`` comes from the scene's particle groups (:class:`micro.dem.scene.ParticleGroup`),
+like the masses, so a resumed run rebuilds it from the scene JSON of its checkpoint; the group
+members' prescribed velocities and spins are set from the scene too. Contacts between two
+group members, or between a member and a wall, are left out of the neighbour lists.
 
 ``wall_extent`` is a view of ``wall_servo[:, 4:7]`` (the moving extent is state and is
 checkpointed; the servo columns are rebuilt from the scene, so a scene with a new servo target
@@ -99,6 +106,10 @@ class State:
         self.radius = np.array(p.radius, dtype=float)
         self.mass = p.mass.astype(float)
         self.inv_mass = 1.0 / self.mass
+        # 1 free, 0 kinematic (a group member): always an array, so scenes with and without
+        # groups share one kernel variant (x * 1.0 is x exactly: free particles bit-identical)
+        self.mobility = scene.mobility
+        self._kinematic = (self.mobility == 0.0) if scene.groups else None
         self.displacement = np.zeros((n, 2))
         if eff.rotation:
             self.omega = np.array(p.angular_velocity, dtype=float).reshape(n, 1)
@@ -159,6 +170,7 @@ class State:
         self.wall_rolling_spring = np.zeros((0, 2)) if slots.rolling else None
         self.rebuilds = 0
         self.wrap()
+        self.impose_groups()
         self.rebuild()
 
     # ---- neighbour lists ------------------------------------------------------------------
@@ -177,18 +189,51 @@ class State:
             self.position[:, 1] = lo + np.mod(self.position[:, 1] - lo, length)
             crossed = k != 0.0
             self.position[crossed, 0] -= k[crossed] * b[BoxEntry.LE_OFFSET]
-            self.velocity[crossed, 0] -= k[crossed] * b[BoxEntry.LE_VELOCITY]
+            # a group member keeps its prescribed velocity (mobility 0)
+            self.velocity[crossed, 0] -= (k[crossed] * b[BoxEntry.LE_VELOCITY]
+                                          * self.mobility[crossed])
         if b[4]:
             lo, length = b[0], b[2]
             self.position[:, 0] = lo + np.mod(self.position[:, 0] - lo, length)
 
+    def impose_groups(self) -> None:
+        """Set each group member's velocity and spin to its group's prescribed ones
+        (:class:`micro.dem.scene.ParticleGroup`)."""
+        for group in self.scene.groups:
+            index = np.array(group.indices, dtype=np.int64)
+            self.velocity[index] = group.velocity
+            if self.omega is not None:
+                self.omega[index, 0] = group.angular_velocity
+
+    def drop_kinematic_contacts(self) -> None:
+        """Remove from the current lists (with their history) the pairs of two group members
+        and the wall contacts of group members: no force acts between kinematic bodies."""
+        if self._kinematic is None:
+            return
+        keep = ~(self._kinematic[self.pair_i] & self._kinematic[self.pair_j])
+        if not keep.all():
+            self.pair_i, self.pair_j = self.pair_i[keep], self.pair_j[keep]
+            for name in PAIR_HISTORY:
+                if getattr(self, name) is not None:
+                    setattr(self, name, getattr(self, name)[keep])
+        keep = ~self._kinematic[self.wall_i]
+        if not keep.all():
+            self.wall_w, self.wall_i = self.wall_w[keep], self.wall_i[keep]
+            for name in WALL_HISTORY:
+                if getattr(self, name) is not None:
+                    setattr(self, name, getattr(self, name)[keep])
+
     def rebuild(self):
         """New Verlet lists; history carried over by key (i n + j, w n + i); displacement and
-        wall/Lees-Edwards shifts since the rebuild reset."""
+        wall/Lees-Edwards shifts since the rebuild reset. Pairs of two group members and wall
+        contacts of group members are left out."""
         n = self.count
         old_key = self.pair_i * n + self.pair_j
         pi, pj = build_pairs(self.position, self.radius, self.box, self.scalars[3],
                              capacity_hint=int(1.2 * self.pair_i.shape[0]))
+        if self._kinematic is not None:
+            keep = ~(self._kinematic[pi] & self._kinematic[pj])
+            pi, pj = pi[keep], pj[keep]
         index = match_keys(old_key, pi * n + pj)
         for name in PAIR_HISTORY:
             setattr(self, name, carry_history(getattr(self, name), index))
@@ -197,6 +242,9 @@ class State:
             old_key = self.wall_w * n + self.wall_i
             ww, wi = build_wall_pairs(self.position, self.radius, self.wall_normal,
                                       self.wall_offset, self.wall_servo, self.scalars[3])
+            if self._kinematic is not None:
+                keep = ~self._kinematic[wi]
+                ww, wi = ww[keep], wi[keep]
             index = match_keys(old_key, ww * n + wi)
             for name in WALL_HISTORY:
                 setattr(self, name, carry_history(getattr(self, name), index))
@@ -254,6 +302,10 @@ class State:
                 value = np.concatenate([value, state.scalars[value.size:]])
             setattr(state, name, value.astype(getattr(state, name).dtype))
         state.rebuilds = int(np.asarray(arrays.get("rebuilds", [0]))[0])
+        # the groups are the scene's: prescribed velocities and spins, no kinematic contacts
+        # (a no-op when the arrays come from a run of the same scene)
+        state.impose_groups()
+        state.drop_kinematic_contacts()
         for wall in np.flatnonzero(state.wall_servo[:, ServoColumn.SPAN_A] >= 0):
             # a spanning wall's target follows the walls' current, not their initial, offsets
             state.wall_servo[wall, ServoColumn.TARGET] = (

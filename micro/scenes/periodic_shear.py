@@ -124,13 +124,16 @@ class ShearCell:
 def periodic_shear_cell(model: ContactModel, *, sigma: float, particles: int = 200,
                         area_fraction: float = 0.82, seed: int = 0, kappa_s: float = 1e3,
                         inertial: float = 1e-3, effects: Effects = Effects(),
-                        max_overlap: float = 1e-3) -> ShearCell:
+                        max_overlap: float = 1e-3,
+                        integral_gain: float | None = 0.0) -> ShearCell:
     """A Lees-Edwards cell of ``particles`` discs (d = 3 +- 0.5 um, TiO2 density) at the
     normal stress ``sigma`` [Pa], sheared at the inertial number ``inertial``.
 
     ``model`` holds the physical stiffnesses; it is scaled to ``kappa_s``. The initial random
     packing (area fraction ``area_fraction``, overlaps below ``max_overlap`` d) is brought to
-    sigma by the height servo while it shears.
+    sigma by the height servo while it shears. ``integral_gain``: of the height servo
+    (:class:`~micro.dem.scene.LeesEdwards`; 0 proportional only, None the critically damped
+    PI servo, which holds sigma_yy within 1 % in steady shear).
     """
     if not isinstance(model, ContactModel):
         raise ParameterError("model", model, "a ContactModel")
@@ -144,7 +147,8 @@ def periodic_shear_cell(model: ContactModel, *, sigma: float, particles: int = 2
                                      density=packing.density, thickness=packing.thickness,
                                      kappa_s=kappa_s, inertial=inertial)
     scene = Scene(packing, scaled, box, effects=effects,
-                  lees_edwards=LeesEdwards(record.shear_rate, normal_stress=sigma),
+                  lees_edwards=LeesEdwards(record.shear_rate, normal_stress=sigma,
+                                           integral_gain=integral_gain),
                   name=f"periodic-shear sigma={sigma:g}Pa")
     return ShearCell(scene, record, float(sigma))
 

@@ -30,7 +30,8 @@ For each preparation (one cell per independent packing):
 5. **Checks, as flags** (strings; a physical outcome, never an exception): the control's
    interval does not contain tau_pre (the estimator or the protocol is biased); the preshear
    point lies more than 2 combined standard errors off the line through the points (either
-   side); tau was not unloaded; a point at sigma_sh < sigma_pre lies above tau_pre.
+   side); tau was not unloaded; a point at sigma_sh < sigma_pre lies above tau_pre by more
+   than 2 combined standard errors (by any amount where a point has no standard error).
 
 The locus itself is :func:`homogenize.yield_locus.evaluate` of the result's points with
 ``replicates`` (per point an array (preparations, snapshots) of per-curve values:
@@ -334,9 +335,10 @@ def assemble(preshears, curves, targets, *, failure_window=(0.03, 0.12),
         flags.append(f"control point misses tau_pre: {control_point.tau:.4g} Pa, interval "
                      f"[{lo:.4g}, {hi:.4g}], tau_pre {tau_pre:.4g} Pa")
     for point in points:
-        if point.tau > tau_pre:
-            flags.append(f"point at sigma = {point.sigma:.4g} Pa above tau_pre "
-                         f"({point.tau:.4g} > {tau_pre:.4g} Pa)")
+        spread = math.hypot(point.tau_error, tau_pre_error)
+        if point.tau > tau_pre and not point.tau - tau_pre <= 2.0 * spread:   # NaN: flagged
+            flags.append(f"point at sigma = {point.sigma:.4g} Pa above tau_pre by more than 2 "
+                         f"combined standard errors ({point.tau:.4g} > {tau_pre:.4g} Pa)")
     off, spread = _preshear_offset(points, sigma_pre, tau_pre, tau_pre_error)
     if off is not None and abs(off) > 2.0:
         side = "above" if off > 0 else "below"

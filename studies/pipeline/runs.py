@@ -42,8 +42,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from homogenize.yield_locus import evaluate
+from micro.cli import one_line
 from micro.contact import LudingParameters
 from micro.contact.presets import with_friction
+from micro.dem.arrays import contact_arrays
 from micro.dem.engine import Engine, SimulationDiverged
 from micro.dem.scene import Scene
 from micro.dem.state import State
@@ -68,9 +71,12 @@ def model_of(spec: dict):
 
 
 def cell_of(spec: dict):
+    """The periodic cell of a spec; ``integral_gain`` of the height servo if the spec has one
+    (the replicated test's: None, the PI servo), else proportional control."""
     return periodic_shear_cell(model_of(spec), sigma=spec["sigma_pre"],
                                particles=spec["particles"], seed=spec["seed"],
-                               kappa_s=spec["kappa_s"], inertial=spec["inertial"])
+                               kappa_s=spec["kappa_s"], inertial=spec["inertial"],
+                               integral_gain=spec.get("integral_gain", 0.0))
 
 
 def warm_up(spec: dict) -> None:
@@ -201,10 +207,10 @@ def yield_runs(runner: Runner, preshears: list[RunSpec], fractions, failure_stra
 # ------------------------------------------------------------------ the replicated shear test
 #: the replicated test's settings of every study (docs/physics.md section 8, "The replicated
 #: shear test"): snapshots 0.2 strain apart, a 1.0 strain critical-state window after at least
-#: 1.0 strain with 5 blocks, 100 contact times of rest at sigma_sh, 0.15 strain of shear and the
-#: failure window 0.03-0.12 fixed in advance
+#: 1.0 strain with 5 blocks, the PI height servo (integral gain None: g / 4), 100 contact times
+#: of rest at sigma_sh, 0.15 strain of shear and the failure window 0.03-0.12 fixed in advance
 REPLICATED_SETTINGS = {"snapshot_spacing": 0.2, "max_strain": 4.0, "critical_window": 1.0,
-                       "min_strain": 1.0, "min_blocks": 5}
+                       "min_strain": 1.0, "min_blocks": 5, "integral_gain": None}
 CURVE_SETTINGS = {"failure_strain": 0.15, "samples": 60, "relax_contacts": 100.0}
 FAILURE_WINDOW = (0.03, 0.12)
 
@@ -232,15 +238,48 @@ def critical_preshear_run(spec: dict) -> dict:
         if error.name != "max_strain":
             raise
         return {"failed": f"no critical state: {error}", "cause": "max_strain"}
+    sigma_pre = float(steady.sigma.mean())
+    packings = [packing_measures(cell.engine(arrays)) for arrays in steady.snapshots]
     probe = cell.engine(steady.snapshots[0])
     probe.advance(1, observe=True)
-    sigma_pre = float(steady.sigma.mean())
     groups = probe.dimensionless_groups(stress=sigma_pre)
     return {"scene_json": cell.scene.to_json(), "critical": asdict(steady.critical),
             "snapshots": {str(k): arrays for k, arrays in enumerate(steady.snapshots)},
             "steady": {"strain": steady.strain, "tau": steady.tau, "sigma": steady.sigma},
+            "packing": {key: np.array([m[key] for m in packings]) for key in packings[0]},
             "sigma_pre": sigma_pre, "scaling": cell.scaling.to_dict(),
             "dimensionless_groups": {k: float(v) for k, v in groups.items()}}
+
+
+def packing_measures(engine: Engine) -> dict:
+    """The packing of a periodic cell's state after one observed step (forces in N, repulsion
+    positive, over the particle contacts): the mean normal contact force (adhesive contacts
+    with their sign), the mean of the compressive ones, the mean **consolidation force** (the
+    largest load each contact has carried, k1 delta_max - f0 on the loading branch of a law
+    with a history maximum delta_max, clipped at 0; for a law without history the compressive
+    force now), the coordination number Z [-] and the area fraction
+    phi = sum pi r^2 / (L_x L_y) [-]."""
+    engine.advance(1, observe=True)
+    arrays = contact_arrays(engine)
+    branch = arrays["branch"]
+    normal_force = np.einsum("ij,ij->i", arrays["forces"], branch) / np.linalg.norm(branch,
+                                                                                     axis=1)
+    compressive = np.maximum(normal_force, 0.0)
+    state, law = engine.state, engine.scene.contact.normal
+    if state.delta_max is not None and normal_force.size:
+        active = np.flatnonzero(engine.record[:, 3] >= 0)
+        consolidation = np.maximum(law.k1 * state.delta_max[active] - law.f0, 0.0)
+    else:
+        consolidation = compressive
+    width, height = state.box_length
+
+    def mean(values):
+        return float(values.mean()) if values.size else 0.0
+
+    return {"mean_normal_force": mean(normal_force), "mean_compressive_force": mean(compressive),
+            "mean_consolidation_force": mean(consolidation),
+            "coordination": float(engine.coordination()),
+            "area_fraction": float(np.pi * np.sum(state.radius ** 2) / (width * height))}
 
 
 def curve_spec(preshear: RunSpec, snapshot: int, sigma: float, **settings) -> RunSpec:
@@ -342,6 +381,31 @@ def replicated_runs(runner: Runner, loci: list[list[RunSpec]], shear_fractions, 
                         failure_window=failure_window, seconds=seconds)
         out.append(ReplicatedRuns(preparations, test, None, seconds))
     return out
+
+
+#: how far above the line through the points the preshear point may lie and still get the
+#: fallback circle, in combined standard errors (:func:`evaluate_replicated`)
+ABOVE_ERRORS = 3.0
+
+
+def evaluate_replicated(test: ReplicatedTest, *, above_tolerance: float | None = None):
+    """(locus, None) or (None, why not): :func:`homogenize.yield_locus.evaluate` of a
+    replicated test, the points' (packings, snapshots) values as replicates, with
+    ``common_seeds`` and the packings' tau_pre when there are >= 2 packings (docs/homogenize.md
+    "Bootstrap intervals"). The preshear point may lie up to ``above_tolerance`` [Pa] above
+    the line (default :data:`ABOVE_ERRORS` combined standard errors of the test) and get the
+    fallback circle; a rejected locus is a result (why), not an error."""
+    common = test.points[0].values.shape[0] >= 2
+    if above_tolerance is None:
+        spread = test.preshear_spread
+        above_tolerance = ABOVE_ERRORS * spread if spread else 0.0
+    try:
+        return evaluate((test.sigma_pre, test.tau_pre), test.shear_points,
+                        replicates=test.replicates(), common_seeds=common,
+                        preshear_replicates=np.array(test.tau_pre_values) if common else None,
+                        above_tolerance=above_tolerance), None
+    except ValueError as error:         # homogenize's checks: the locus is rejected
+        return None, f"locus rejected: {one_line(error)}"
 
 
 def _curve(result: dict) -> ShearCurve:

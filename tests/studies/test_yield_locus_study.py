@@ -37,13 +37,13 @@ def test_yield_locus_study_quick(tmp_path, capsys):
         lo, hi = row["cohesion_ci"]
         assert lo <= row["cohesion"] <= hi
         assert row["sigma_1"] > row["sigma_pre"]    # the major principal stress exceeds it
-        # the points' measured sigma follow their targets: the proportional height servo
-        # keeps a steady offset of up to about 65 Pa at 0.2 sigma_pre (measured 664 Pa at a
-        # 600 Pa target); the locus is fitted on the measured sigma
-        sigmas = [point["sigma"] for point in row["points"]]
-        assert sigmas == sorted(sigmas)
-        for fraction, sigma in zip(yield_locus.FRACTIONS, sigmas):
-            assert sigma == pytest.approx(fraction * 3e3, abs=0.05 * 3e3)
+        # the points' measured sigma follow their targets: the PI height servo holds them
+        # over the failure window (measured: within 2.0 %, the largest at 600 Pa, where the
+        # window starts 0.03 strain after the rest at sigma_sh); the locus uses the measured
+        # sigma
+        for fraction, point in zip(yield_locus.FRACTIONS, row["points"]):
+            assert point["sigma"] == pytest.approx(fraction * 3e3, rel=0.04)
+        assert row["control"]["sigma"] == pytest.approx(3e3, rel=0.02)
         assert set(row["dimensionless_groups"]) >= {"inertial_number", "stiffness_number"}
     # load-dependent adhesion: the kc = 8e8 N/m law is far more cohesive than Hooke + f0
     # (quick, measured: 46 and 1375 Pa)

@@ -8,6 +8,11 @@ One step of length dt [s]::
                                                               the half-step velocities)
     v^{n+1}   = v^{n+1/2} + dt/2 (F^{n+1} / m + g)  omega^{n+1} = omega^{n+1/2} + dt/2 T^{n+1}/I
 
+Every acceleration is multiplied by the particle's mobility mu_i (1 free, 0 a member of a frozen
+or driven group, :class:`micro.dem.scene.ParticleGroup`): a group member keeps its prescribed
+velocity and spin and drifts with them. mu_i = 1 leaves the arithmetic bit-identical
+((dt/2) * 1.0 is dt/2, 1.0 * a is a).
+
 The kick-drift-kick form conserves linear and angular momentum exactly (up to round-off) for
 pair forces that obey action = reaction with torques taken about a common contact point, and
 it is symplectic for conservative forces (bounded energy error, no drift).
@@ -26,8 +31,10 @@ inline = numba.njit(inline="always")
 
 
 @inline
-def kick_range(lo, hi, half_dt, velocity, force, inv_mass, gravity, omega, torque, inv_inertia):
-    """Half kick of particles lo..hi-1: v += dt/2 (F/m + g), omega += dt/2 T / I.
+def kick_range(lo, hi, half_dt, velocity, force, inv_mass, mobility, gravity, omega, torque,
+               inv_inertia):
+    """Half kick of particles lo..hi-1: v += dt/2 mu (F/m + g), omega += dt/2 mu T / I with
+    the mobility mu (1 free, 0 frozen or driven).
 
     ``gravity`` is always a 2-vector [m/s^2], zero when the effect is off (one compiled
     variant for both: docs/dem.md, "Conventions and rules"; F/m + 0 is F/m exactly);
@@ -35,11 +42,12 @@ def kick_range(lo, hi, half_dt, velocity, force, inv_mass, gravity, omega, torqu
     gx = gravity[0]
     gy = gravity[1]
     for i in range(lo, hi):
-        velocity[i, 0] += half_dt * (force[i, 0] * inv_mass[i] + gx)
-        velocity[i, 1] += half_dt * (force[i, 1] * inv_mass[i] + gy)
+        h = half_dt * mobility[i]
+        velocity[i, 0] += h * (force[i, 0] * inv_mass[i] + gx)
+        velocity[i, 1] += h * (force[i, 1] * inv_mass[i] + gy)
     if omega is not None:
         for i in range(lo, hi):
-            omega[i, 0] += half_dt * torque[i, 0] * inv_inertia[i]
+            omega[i, 0] += half_dt * mobility[i] * torque[i, 0] * inv_inertia[i]
 
 
 @inline
@@ -71,9 +79,10 @@ def drift_range(lo, hi, dt, position, velocity, displacement, omega, angle, radi
 
 
 @inline
-def wrap_range(lo, hi, position, velocity, box):
+def wrap_range(lo, hi, position, velocity, mobility, box):
     """Put particles back into the periodic box; crossing the Lees-Edwards boundary upwards
-    shifts x by -offset and v_x by -le_velocity (and the reverse downwards)."""
+    shifts x by -offset and v_x by -mu le_velocity (and the reverse downwards): a group member
+    (mobility mu = 0) keeps its prescribed velocity."""
     lox, loy, lx, ly = box[0], box[1], box[2], box[3]
     for i in range(lo, hi):
         if box[5] != 0.0:
@@ -81,11 +90,11 @@ def wrap_range(lo, hi, position, velocity, box):
             if y >= loy + ly:
                 position[i, 1] = y - ly
                 position[i, 0] -= box[6]
-                velocity[i, 0] -= box[7]
+                velocity[i, 0] -= box[7] * mobility[i]
             elif y < loy:
                 position[i, 1] = y + ly
                 position[i, 0] += box[6]
-                velocity[i, 0] += box[7]
+                velocity[i, 0] += box[7] * mobility[i]
         if box[4] != 0.0:
             x = position[i, 0]
             if x >= lox + lx or x < lox:
@@ -93,8 +102,8 @@ def wrap_range(lo, hi, position, velocity, box):
 
 
 @inline
-def kick_kick_drift_range(lo, hi, half_dt, dt, position, velocity, force, inv_mass, gravity,
-                          omega, torque, inv_inertia, angle, displacement, radius,
+def kick_kick_drift_range(lo, hi, half_dt, dt, position, velocity, force, inv_mass, mobility,
+                          gravity, omega, torque, inv_inertia, angle, displacement, radius,
                           explode_fraction, box):
     """The second half kick of one step fused with the first half kick, drift and wrap of the
     next (one pass over the particles instead of three), then F = T = 0 for the next force
@@ -106,10 +115,11 @@ def kick_kick_drift_range(lo, hi, half_dt, dt, position, velocity, force, inv_ma
     gx = gravity[0]
     gy = gravity[1]
     for i in range(lo, hi):
+        h = half_dt * mobility[i]
         for a in range(2):
             acc = force[i, a] * inv_mass[i] + (gx if a == 0 else gy)
-            v = velocity[i, a] + half_dt * acc
-            velocity[i, a] = v + half_dt * acc
+            v = velocity[i, a] + h * acc
+            velocity[i, a] = v + h * acc
             force[i, a] = 0.0
         sx = dt * velocity[i, 0]
         sy = dt * velocity[i, 1]
@@ -125,10 +135,10 @@ def kick_kick_drift_range(lo, hi, half_dt, dt, position, velocity, force, inv_ma
         if d2 > max_disp2:
             max_disp2 = d2
         if omega is not None:
-            w = omega[i, 0] + half_dt * torque[i, 0] * inv_inertia[i]
-            w = w + half_dt * torque[i, 0] * inv_inertia[i]
+            w = omega[i, 0] + half_dt * mobility[i] * torque[i, 0] * inv_inertia[i]
+            w = w + half_dt * mobility[i] * torque[i, 0] * inv_inertia[i]
             omega[i, 0] = w
             torque[i, 0] = 0.0
             angle[i, 0] += dt * w
-    wrap_range(lo, hi, position, velocity, box)
+    wrap_range(lo, hi, position, velocity, mobility, box)
     return max_disp2, bad

@@ -19,8 +19,10 @@ each thread accumulates into its own force/torque buffer (race-free; determinist
 thread count), then the buffers are summed per particle; particle loops are split likewise.
 Wall contacts (few) are done serially.
 
-Array conventions: position, velocity, force (n, 2); omega, torque, angle (n, 1) [rad/s, N m,
-rad]; pair_i, pair_j (P,) sorted by key i n + j; dmax (P,) [m]; xi, xir (P, 2) [m];
+Array conventions: position, velocity, force (n, 2); mobility (n,) (1 free, 0 a frozen or driven
+group member: no acceleration, no affine height move, infinite mass in the contact dashpots);
+omega, torque, angle (n, 1) [rad/s, N m, rad]; pair_i, pair_j (P,) sorted by key i n + j;
+dmax (P,) [m]; xi, xir (P, 2) [m];
 box = [lo_x, lo_y, L_x, L_y, periodic_x, periodic_y, le_offset, le_velocity];
 scalars = [time, dt, le_shift_since_rebuild, skin, explode_fraction]; counters = [step];
 obs = [s_xx, s_xy, s_yx, s_yy (sum of f_a l_b, N m, compression positive), elastic energy [J],
@@ -104,10 +106,16 @@ def record_contact(record, row, f_n, ftx, fty, branch, delta, f_hys, frx, fry):
 
 
 @inline
-def pair_forces(p0, p1, position, velocity, radius, mass, omega, pair_i, pair_j, dmax, xi, xir,
-                law, box, dt, force, torque, obs, record, observe, normal, source_version):
+def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_i, pair_j, dmax,
+                xi, xir, law, box, dt, force, torque, obs, record, observe, normal,
+                source_version):
     """Pair contacts p0..p1-1: forces (and torques) into ``force``/``torque``, history updated
-    in place, history cleared for separated pairs."""
+    in place, history cleared for separated pairs.
+
+    Effective mass m_eff = m_i m_j / (mu_j m_i + mu_i m_j) with the mobilities mu (1 free, 0 a
+    group member: a body of infinite mass), i.e. m_i m_j / (m_i + m_j) for two free particles
+    (bit-identical: 1.0 * m is m) and the free partner's mass against a group member (as
+    against a wall); the lists hold no pair of two group members."""
     plastic = dmax is not None
     friction = xi is not None
     rolling = xir is not None
@@ -143,7 +151,7 @@ def pair_forces(p0, p1, position, velocity, radius, mass, omega, pair_i, pair_j,
         ai = radius[i] - 0.5 * delta
         aj = radius[j] - 0.5 * delta
         a12 = 2.0 * radius[i] * radius[j] / cut
-        m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+        m_eff = mass[i] * mass[j] / (mobility[j] * mass[i] + mobility[i] * mass[j])
         vrx = 0.0
         vry = 0.0
         if omega is not None:
@@ -341,7 +349,7 @@ def control_step(height_servo, step):
 
 
 @inline
-def height_control(height_servo, position, displacement, obs, box, scalars, n):
+def height_control(height_servo, position, mobility, displacement, obs, box, scalars, n):
     """One affine height correction of the stress-controlled Lees-Edwards cell, after the
     step whose contact sums are in ``obs`` (docs/dem.md; :class:`micro.dem.scene.LeesEdwards`)::
 
@@ -350,8 +358,10 @@ def height_control(height_servo, position, displacement, obs, box, scalars, n):
         d(eps_yy) = (e + I) / M g,   M = max(Z, 1) phi k / (pi L_z),   phi = pi sum r^2 / (L_x L_y)
 
     capped at |d(eps_yy)| <= 0.01 d / L_y; y positions strained affinely about the box bottom,
-    L_y and the Lees-Edwards image velocity gamma_dot L_y follow. Compression positive: too high
-    a stress expands the cell. The integral I [Pa] is ``scalars[Scalar.HEIGHT_INTEGRAL]``."""
+    L_y and the Lees-Edwards image velocity gamma_dot L_y follow. Group members (mobility 0:
+    frozen or driven) are not moved; they keep their prescribed motion. Compression positive:
+    too high a stress expands the cell. The integral I [Pa] is
+    ``scalars[Scalar.HEIGHT_INTEGRAL]``."""
     area = box[BoxEntry.L_X] * box[BoxEntry.L_Y]
     thickness = height_servo[HeightServo.THICKNESS]
     sigma_yy = obs[3] / (area * thickness)
@@ -377,6 +387,8 @@ def height_control(height_servo, position, displacement, obs, box, scalars, n):
     lower = box[BoxEntry.LO_Y]
     factor = 1.0 + strain
     for i in range(n):
+        if mobility[i] == 0.0:
+            continue
         y = position[i, 1]
         moved = lower + (y - lower) * factor
         displacement[i, 1] += moved - y
@@ -433,10 +445,10 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
     NORMAL = normal_model
 
     def step(phase, nsteps, observe_last, threads, position, velocity, force, radius, mass,
-             inv_mass, omega, torque, inv_inertia, angle, displacement, pair_i, pair_j, dmax, xi,
-             xir, wall_w, wall_i, wdmax, wxi, wxir, wall_normal, wall_offset, wall_velocity,
-             wall_servo, wall_force, wall_obs, wall_disp, law, wall_law, box, height_servo,
-             scalars, counters, gravity, fbuf, tbuf, obuf, obs, record, wrecord):
+             inv_mass, mobility, omega, torque, inv_inertia, angle, displacement, pair_i, pair_j,
+             dmax, xi, xir, wall_w, wall_i, wdmax, wxi, wxir, wall_normal, wall_offset,
+             wall_velocity, wall_servo, wall_force, wall_obs, wall_disp, law, wall_law, box,
+             height_servo, scalars, counters, gravity, fbuf, tbuf, obuf, obs, record, wrecord):
         n = position.shape[0]
         n_pairs = pair_i.shape[0]
         n_walls = wall_normal.shape[0]
@@ -461,11 +473,11 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
                         for t in prange(nt):
                             lo = n * t // nt
                             hi = n * (t + 1) // nt
-                            kick_range(lo, hi, half, velocity, force, inv_mass, gravity, omega,
-                                       torque, inv_inertia)
+                            kick_range(lo, hi, half, velocity, force, inv_mass, mobility,
+                                       gravity, omega, torque, inv_inertia)
                             md, bad = drift_range(lo, hi, dt, position, velocity, displacement,
                                                   omega, angle, radius, explode)
-                            wrap_range(lo, hi, position, velocity, box)
+                            wrap_range(lo, hi, position, velocity, mobility, box)
                             tmax[t] = md
                             tbad[t] = bad
                     code, bad = _after_drift(tmax, tbad, nt, n_walls, wall_velocity,
@@ -487,14 +499,14 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
                         for i in range(n):
                             tbuf[t, i, 0] = 0.0
                         pair_forces(n_pairs * t // nt, n_pairs * (t + 1) // nt, position,
-                                    velocity, radius, mass, omega, pair_i, pair_j, dmax, xi, xir,
-                                    law, box, dt, fbuf[t], tbuf[t], obuf[t], record, observe,
-                                    NORMAL, SOURCE)
+                                    velocity, radius, mass, mobility, omega, pair_i, pair_j, dmax,
+                                    xi, xir, law, box, dt, fbuf[t], tbuf[t], obuf[t], record,
+                                    observe, NORMAL, SOURCE)
                     else:
                         pair_forces(n_pairs * t // nt, n_pairs * (t + 1) // nt, position,
-                                    velocity, radius, mass, omega, pair_i, pair_j, dmax, xi, xir,
-                                    law, box, dt, fbuf[t], None, obuf[t], record, observe,
-                                    NORMAL, SOURCE)
+                                    velocity, radius, mass, mobility, omega, pair_i, pair_j, dmax,
+                                    xi, xir, law, box, dt, fbuf[t], None, obuf[t], record,
+                                    observe, NORMAL, SOURCE)
                 if observe:
                     for u in range(nt):
                         for c in range(8):
@@ -537,19 +549,20 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
                             for u in range(nt):
                                 tq += tbuf[u, i, 0]
                             torque[i, 0] = tq
-                    kick_range(lo, hi, half, velocity, force, inv_mass, gravity, omega, torque,
-                               inv_inertia)
+                    kick_range(lo, hi, half, velocity, force, inv_mass, mobility, gravity, omega,
+                               torque, inv_inertia)
                     if fuse:
-                        kick_range(lo, hi, half, velocity, force, inv_mass, gravity, omega,
-                                   torque, inv_inertia)
+                        kick_range(lo, hi, half, velocity, force, inv_mass, mobility, gravity,
+                                   omega, torque, inv_inertia)
                         md, bad = drift_range(lo, hi, dt, position, velocity, displacement,
                                               omega, angle, radius, explode)
-                        wrap_range(lo, hi, position, velocity, box)
+                        wrap_range(lo, hi, position, velocity, mobility, box)
                         tmax[t] = md
                         tbad[t] = bad
                 counters[0] += 1
                 if control:
-                    height_control(height_servo, position, displacement, obs, box, scalars, n)
+                    height_control(height_servo, position, mobility, displacement, obs, box,
+                                   scalars, n)
                 drifted = fuse
             return CODE_DONE, nsteps, -1
         # serial: the second half kick of a step is fused with the next step's first half
@@ -562,11 +575,11 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
             if not (s == 0 and phase == 1):
                 if not drifted:
                     # ---- half kick + drift + wrap --------------------------------------------
-                    kick_range(0, n, half, velocity, force, inv_mass, gravity, omega, torque,
-                               inv_inertia)
+                    kick_range(0, n, half, velocity, force, inv_mass, mobility, gravity, omega,
+                               torque, inv_inertia)
                     md, bad = drift_range(0, n, dt, position, velocity, displacement, omega,
                                           angle, radius, explode)
-                    wrap_range(0, n, position, velocity, box)
+                    wrap_range(0, n, position, velocity, mobility, box)
                     tmax[0] = md
                     tbad[0] = bad
                 code, bad = _after_drift(tmax, tbad, 1, n_walls, wall_velocity, wall_normal,
@@ -586,9 +599,9 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
             if observe:
                 for c in range(8):
                     obs[c] = 0.0
-            pair_forces(0, n_pairs, position, velocity, radius, mass, omega, pair_i, pair_j,
-                        dmax, xi, xir, law, box, dt, force, torque, obs, record, observe, NORMAL,
-                        SOURCE)
+            pair_forces(0, n_pairs, position, velocity, radius, mass, mobility, omega, pair_i,
+                        pair_j, dmax, xi, xir, law, box, dt, force, torque, obs, record, observe,
+                        NORMAL, SOURCE)
             for w in range(n_walls):
                 wall_force[w, 0] = 0.0
                 wall_force[w, 1] = 0.0
@@ -606,16 +619,18 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
             # height-control step, which strains the cell in between) ----------------------
             if s < nsteps - 1 and not control:
                 md, bad = kick_kick_drift_range(0, n, half, dt, position, velocity, force,
-                                                inv_mass, gravity, omega, torque, inv_inertia,
-                                                angle, displacement, radius, explode, box)
+                                                inv_mass, mobility, gravity, omega, torque,
+                                                inv_inertia, angle, displacement, radius,
+                                                explode, box)
                 tmax[0] = md
                 tbad[0] = bad
                 drifted = True
             else:
-                kick_range(0, n, half, velocity, force, inv_mass, gravity, omega, torque,
-                           inv_inertia)
+                kick_range(0, n, half, velocity, force, inv_mass, mobility, gravity, omega,
+                           torque, inv_inertia)
                 if control:
-                    height_control(height_servo, position, displacement, obs, box, scalars, n)
+                    height_control(height_servo, position, mobility, displacement, obs, box,
+                                   scalars, n)
         return CODE_DONE, nsteps, -1
 
     # nogil: a serial kernel releases the GIL, so replicas advanced by Python threads run

@@ -137,16 +137,16 @@ def test_bad_data_files_name_the_file_or_option(tmp_path):
         read_lammps_data(DATA, density="volume")
     with pytest.raises(ParameterError, match="path"):
         read_lammps_data(tmp_path / "missing.data")
-    with pytest.raises(ParameterError, match="'disc' for discs of several radii"):
-        read_lammps_data(DATA, density="sphere")
     three_d = tmp_path / "z.data"
     three_d.write_text(text.replace("0.8 7.2 0.0 0 0 0", "0.8 7.2 0.3 0 0 0"))
     with pytest.raises(ParameterError, match="different z"):
         read_lammps_data(three_d)
-    mixed = tmp_path / "rho.data"
-    mixed.write_text(text.replace("1 1 3.0 4.0 2.0", "1 1 3.0 5.0 2.0"))
-    with pytest.raises(ParameterError, match="several densities"):
-        read_lammps_data(mixed)
+    # several densities, and the sphere convention with several radii, read per particle
+    # (tests/micro/dem/test_particle_groups.py); a density <= 0 names the line
+    bad_rho = tmp_path / "rho.data"
+    bad_rho.write_text(text.replace("1 1 3.0 4.0 2.0", "1 1 3.0 -4.0 2.0"))
+    with pytest.raises(ParameterError, match="rho.data:13"):
+        read_lammps_data(bad_rho)
     short = tmp_path / "short.data"
     short.write_text(text.replace("8 1 2.0 4.0 0.8 7.2 0.0 0 0 0\n", "8 1 2.0 4.0\n"))
     with pytest.raises(ParameterError, match="short.data:"):
