@@ -321,12 +321,14 @@ def _t_intervals(sig, tau, c, b, sp, tp, confidence, above=0.0):
     return _mapped(out, out["cohesion"]), s_res
 
 
-def _check_replicates(name, samples):
+def _check_replicates(name, samples, common_seeds=False):
     try:
         a = np.array(samples, dtype=float)
     except (TypeError, ValueError):
         fail(name, samples, "an array of tau samples in Pa")
-    if a.ndim not in (1, 2) or a.shape[-1] < 2 or (a.ndim == 2 and a.shape[0] < 1):
+    # with common seeds one window per seed is enough: the seeds carry the scatter
+    windows = 1 if common_seeds and a.ndim == 2 and a.shape[0] >= 2 else 2
+    if a.ndim not in (1, 2) or a.shape[-1] < windows or (a.ndim == 2 and a.shape[0] < 1):
         fail(name, f"array of shape {a.shape}",
              "1-D (>= 2 samples) or 2-D (n_seeds, n_windows >= 2) tau samples")
     if not np.all(np.isfinite(a)) or np.any(a < 0):
@@ -388,7 +390,8 @@ def _studentized_intervals(sig, replicates, sp, tp, preshear_replicates, confide
     if not isinstance(replicates, list | tuple) or len(replicates) != n:
         length = len(replicates) if hasattr(replicates, "__len__") else replicates
         fail("replicates", f"{length} entries", f"one array of tau samples per shear point ({n})")
-    reps = [_check_replicates(f"replicates[{k}]", r) for k, r in enumerate(replicates)]
+    reps = [_check_replicates(f"replicates[{k}]", r, common_seeds)
+            for k, r in enumerate(replicates)]
     rng = np.random.default_rng(seed)
     if common_seeds:
         if any(r.ndim != 2 or r.shape[0] != reps[0].shape[0] for r in reps) or \

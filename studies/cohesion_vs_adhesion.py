@@ -21,9 +21,9 @@ carried, k1 delta_max - f0 from its history maximum overlap, averaged over the c
 snapshots (:func:`studies.pipeline.runs.packing_measures`; for kc = 0 the law has no history
 and the pull-off is f0 whatever F_N). The pull-off of a contact is set by the largest overlap
 it reached, not by the force it carries now: in the presheared packings the consolidation
-force is 5-10 times the mean normal force (quick: 2.0e-7 against 3.5e-8 N for kc = 2e8), and
-the cohesion follows |f_min| at the consolidation force (quick, five laws: r = 0.99) far better
-than at the mean normal force (r = 0.66; both reported per law). A contact loaded to F_N and
+force is 2.5-7 times the mean normal force (quick: 1.85e-7 against 4.0e-8 N for kc = 2e8), and
+the cohesion follows |f_min| at the consolidation force (quick, five laws: r = 0.998) better
+than at the mean normal force (r = 0.93; both reported per law). A contact loaded to F_N and
 unloaded attracts at most |f_min| = (1 + kappa) f0 + kappa F_N (constant-k2 law, kappa =
 kc (k2 - k1)/(k1 (k2 + kc))). The 2D Love-Weber estimate F_N = pi sigma_pre d L_z / (phi Z)
 (:func:`micro.contact.groups.mean_contact_force`) is reported next to it.
@@ -60,7 +60,8 @@ from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.dem.vtk import export
-from studies.pipeline.runs import critical_preshear_spec, evaluate_replicated, replicated_runs
+from studies.pipeline.runs import (QUICK_CRITICAL, critical_preshear_spec, evaluate_replicated,
+                                   replicated_runs)
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 
@@ -76,13 +77,14 @@ def laws(quick: bool):
     return [(kc, 5e-9) for kc in kcs] + [(2e8, f0) for f0 in f0s]
 
 
-def law_specs(kc, f0, *, particles, inertial, preparations, snapshots, seed):
+def law_specs(kc, f0, *, particles, inertial, preparations, snapshots, seed, **critical):
     """The preparations (seeds seed, seed + 1, ...) of the law (kc, f0) on the periodic cell at
     sigma_pre: Luding's law with k1, k2 and e = 0.5, Coulomb mu = 0.5 with k_t = 2/7 k1
     (:func:`studies.pipeline.runs.model_of`)."""
     return [critical_preshear_spec(k1=K1, k2=K2, kc=kc, f0=f0, mu=0.5, particles=particles,
                                    seed=seed + k, inertial=inertial, sigma_pre=SIGMA_PRE,
-                                   snapshots=snapshots) for k in range(preparations)]
+                                   snapshots=snapshots, **critical)
+            for k in range(preparations)]
 
 
 def law_row(kc, f0, runs, locus):
@@ -135,7 +137,8 @@ def main(argv=None):
     chosen = laws(options.quick)
     loci = [law_specs(kc, f0, particles=particles, inertial=inertial,
                       preparations=preparations, snapshots=options.snapshots,
-                      seed=options.seed) for kc, f0 in chosen]
+                      seed=options.seed, **(QUICK_CRITICAL if options.quick else {}))
+            for kc, f0 in chosen]
     with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
         tests = replicated_runs(runner, loci, FRACTIONS)
     rows, failures, strongest = [], [], None

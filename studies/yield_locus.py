@@ -55,7 +55,8 @@ from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.dem.vtk import export
-from studies.pipeline.runs import critical_preshear_spec, evaluate_replicated, replicated_runs
+from studies.pipeline.runs import (QUICK_CRITICAL, critical_preshear_spec, evaluate_replicated,
+                                   replicated_runs)
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 
@@ -77,11 +78,15 @@ def law_list(text: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
-def preparation_specs(law, *, particles, inertial, kappa_s, preparations, snapshots, seed):
-    """The ``critical_preshear`` specs of one law's packings (seeds seed, seed + 1, ...)."""
+def preparation_specs(law, *, particles, inertial, kappa_s, preparations, snapshots, seed,
+                      **critical):
+    """The ``critical_preshear`` specs of one law's packings (seeds seed, seed + 1, ...);
+    ``critical``: settings of the critical-state test (the quick mode's
+    :data:`studies.pipeline.runs.QUICK_CRITICAL`)."""
     return [critical_preshear_spec(**TABLE1[LAWS[law]], f0=DEFAULT_F0, mu=0.5,
                                    particles=particles, seed=seed + k, inertial=inertial,
-                                   kappa_s=kappa_s, sigma_pre=SIGMA_PRE, snapshots=snapshots)
+                                   kappa_s=kappa_s, sigma_pre=SIGMA_PRE, snapshots=snapshots,
+                                   **critical)
             for k in range(preparations)]
 
 
@@ -273,7 +278,8 @@ def main(argv=None):
         snapshots=options.snapshots if options.snapshots is not None else by_mode(options, 4, 2),
         kappa_s=options.kappa_s, seed=options.seed)
     start = time.perf_counter()
-    loci = [preparation_specs(law, **settings) for law in options.laws]
+    critical = QUICK_CRITICAL if options.quick else {}
+    loci = [preparation_specs(law, **settings, **critical) for law in options.laws]
     with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
         runs_by_law = dict(zip(options.laws, replicated_runs(runner, loci, FRACTIONS)))
     results, tests = {}, {}
@@ -302,6 +308,7 @@ def main(argv=None):
         **results, "settings": {**settings, "sigma_pre": SIGMA_PRE, "fractions": FRACTIONS,
                                 "quick": options.quick,
                                 "thickness_convention": "L_z = mean diameter"},
+        "critical_state_test": critical or "default (docs/physics.md section 8)",
         "markdown": table, "wall_seconds": elapsed,
         "runs": {"computed": runner.computed, "reused": runner.reused}})
     print(table)

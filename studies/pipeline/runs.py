@@ -211,6 +211,9 @@ def yield_runs(runner: Runner, preshears: list[RunSpec], fractions, failure_stra
 #: of rest at sigma_sh, 0.15 strain of shear and the failure window 0.03-0.12 fixed in advance
 REPLICATED_SETTINGS = {"snapshot_spacing": 0.2, "max_strain": 4.0, "critical_window": 1.0,
                        "min_strain": 1.0, "min_blocks": 5, "integral_gain": None}
+#: the quick mode's shorter critical-state test (a 0.6 strain window after at least 0.6 with 3
+#: blocks: a chain check in small cells, not a measurement)
+QUICK_CRITICAL = {"critical_window": 0.6, "min_strain": 0.6, "min_blocks": 3}
 CURVE_SETTINGS = {"failure_strain": 0.15, "samples": 60, "relax_contacts": 100.0}
 FAILURE_WINDOW = (0.03, 0.12)
 
@@ -396,12 +399,14 @@ def evaluate_replicated(test: ReplicatedTest, *, above_tolerance: float | None =
     the line (default :data:`ABOVE_ERRORS` combined standard errors of the test) and get the
     fallback circle; a rejected locus is a result (why), not an error."""
     common = test.points[0].values.shape[0] >= 2
+    # one packing of one snapshot: no replicates, the t intervals from the points' scatter
+    replicates = test.replicates() if test.control.n >= 2 else None
     if above_tolerance is None:
         spread = test.preshear_spread
         above_tolerance = ABOVE_ERRORS * spread if spread else 0.0
     try:
         return evaluate((test.sigma_pre, test.tau_pre), test.shear_points,
-                        replicates=test.replicates(), common_seeds=common,
+                        replicates=replicates, common_seeds=common,
                         preshear_replicates=np.array(test.tau_pre_values) if common else None,
                         above_tolerance=above_tolerance), None
     except ValueError as error:         # homogenize's checks: the locus is rejected

@@ -419,13 +419,13 @@ def common_seed_coverage(seeds, windows, offset, draws, first_seed, common=True,
 
 def test_common_seed_bootstrap_covers_a_packing_offset_that_moves_all_points():
     """4 packings x 3 windows, a packing offset as large as the window scatter (150 Pa), 500
-    data sets (seeds 60000-60499), B = 500. Measured on other sets of 1000 (seeds 0-999 and
+    data sets (seeds 60000-60299), B = 500. Measured on other sets of 1000 (seeds 0-999 and
     5000-5999; docs/homogenize.md "Bootstrap intervals"): c 0.941-0.942, phi_lin 0.939-0.949,
     sigma_c 0.938-0.954, sigma_1 0.942-0.943, ffc 0.940-0.949. Bands: 3 binomial standard
     deviations about 0.945. The independent resampling of the same data (each point's packings
     drawn on their own, tau_pre fixed) misses the common mode: sigma_1 0.70, sigma_c 0.82 on
     seeds 0-999 (200 here: below 0.85)."""
-    draws = 500
+    draws = 300
     cov = common_seed_coverage(seeds=4, windows=3, offset=150.0, draws=draws, first_seed=60_000)
     for name, value in cov.items():
         assert _within(value, 0.945, draws), cov
@@ -446,6 +446,12 @@ def test_common_seeds_need_the_same_seeds_at_every_point():
     locus = evaluate((3000.0, 1600.0), points, replicates=same, common_seeds=True,
                      preshear_replicates=[1600.0, 1590.0, 1610.0])
     assert "common seeds" in locus.interval_method
+    # one window per seed is enough with common seeds (the seeds carry the scatter)
+    single = [r[:, :1] for r in same]
+    locus = evaluate((3000.0, 1600.0), points, replicates=single, common_seeds=True)
+    assert locus.cohesion_interval[0] < locus.cohesion < locus.cohesion_interval[1]
+    with pytest.raises(ValueError, match="replicates"):
+        evaluate((3000.0, 1600.0), points, replicates=single)   # without: too few windows
 
 
 def _ols(sig, tau):

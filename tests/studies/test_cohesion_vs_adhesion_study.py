@@ -33,7 +33,7 @@ def test_cohesion_follows_the_maximal_attraction(tmp_path, capsys):
         # presheared to the critical state: the kc = 8e8 law dilates to phi of about 0.69
         assert 0.6 < row["area_fraction"] < 0.9 and 2.0 < row["coordination"] < 5.0
         # the consolidation force (the largest load a contact carried) exceeds the mean
-        # normal force it carries now (quick, measured: 5-10 times for kc > 0)
+        # normal force it carries now (quick, measured: 4.6-7.4 times for kc > 0)
         if row["kc"] > 0:
             assert row["contact_force"] > 2.0 * row["mean_normal_force"] > 0.0
     with h5py.File(tmp_path / "cohesion_vs_adhesion.h5") as handle:

@@ -19,21 +19,22 @@ LOCUS_KEYS = {"particles", "preparations", "replicates_per_point", "sigma_pre", 
 
 
 def test_yield_locus_study_quick(tmp_path, capsys):
-    results = yield_locus.main(["--quick", "--out", str(tmp_path)])
+    # two of the three laws (the CI time): the least and the most cohesive
+    laws = {"hooke", "kc8e8"}
+    results = yield_locus.main(["--quick", "--laws", "hooke,kc8e8", "--out", str(tmp_path)])
     headline = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert set(headline) == set(yield_locus.LAWS)
+    assert set(headline) == laws == set(results)
     saved = json.loads((tmp_path / "results.json").read_text())
     assert saved["settings"]["particles"] == 100 and saved["runs"]["reused"] == 0
     # a DEM run is chaotic: on another machine a locus may be rejected - then it says why
-    good = {name: row for name, row in saved.items() if name in yield_locus.LAWS
-            and "failed" not in row}
-    assert all(saved[name]["failed"] for name in set(yield_locus.LAWS) - set(good))
+    good = {name: row for name, row in saved.items() if name in laws and "failed" not in row}
+    assert all(saved[name]["failed"] for name in laws - set(good))
     for name, row in good.items():
         assert LOCUS_KEYS <= set(row), LOCUS_KEYS - set(row)
         assert row["preparations"] == 2 and row["replicates_per_point"] == 4
         assert [p["n"] for p in row["points"]] == [4] * len(yield_locus.FRACTIONS)
         assert row["sigma_pre"] == pytest.approx(3e3, rel=0.05)
-        assert row["steady_strain"] >= 1.0          # the critical state's minimum strain
+        assert row["steady_strain"] >= 0.6          # the quick critical-state minimum strain
         lo, hi = row["cohesion_ci"]
         assert lo <= row["cohesion"] <= hi
         assert row["sigma_1"] > row["sigma_pre"]    # the major principal stress exceeds it
@@ -50,7 +51,7 @@ def test_yield_locus_study_quick(tmp_path, capsys):
     if {"kc8e8", "hooke"} <= set(good):
         assert good["kc8e8"]["cohesion"] > good["hooke"]["cohesion"] + 300.0
     with h5py.File(tmp_path / "yield_locus.h5") as handle:
-        assert set(handle) == set(yield_locus.LAWS)
+        assert set(handle) == laws
         curves = handle["hooke/curves"]
         assert len(curves) == len(yield_locus.FRACTIONS) + 1
         first = curves[sorted(curves)[0]]
