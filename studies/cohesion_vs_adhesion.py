@@ -89,9 +89,7 @@ def law_specs(kc, f0, *, particles, inertial, preparations, snapshots, seed, **c
 
 def law_row(kc, f0, runs, locus):
     """One law's row: |f_min| at the measured mean contact force, the packing, the locus."""
-    packing = {key: float(np.mean([p["packing"][key] for p in runs.good]))
-               for key in ("mean_consolidation_force", "mean_normal_force", "coordination",
-                           "area_fraction")}
+    packing = runs.packing()
     scene = Scene.from_json(runs.good[0]["scene_json"])
     d, lz = scene.particles.mean_diameter, scene.particles.thickness
     params = LudingParameters(k1=K1, k2=K2, kc=kc, f0=f0)

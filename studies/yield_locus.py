@@ -119,7 +119,7 @@ def law_result(runs, locus, why, *, particles, inertial, kappa_s):
         "steady_strain": float(np.mean([c.strain for c in test.critical])),
         "steady_strains": [c.strain for c in test.critical],
         "dimensionless_groups": groups, "scaling": runs.good[0]["scaling"],
-        **packing_means(runs)})
+        **runs.packing()})
     if locus is None:
         return {**out, "failed": why}
     out.update({
@@ -133,15 +133,6 @@ def law_result(runs, locus, why, *, particles, inertial, kappa_s):
         "case": locus.case, "interval_method": locus.interval_method,
         "cohesion_over_sigma_pre": locus.cohesion / test.sigma_pre})
     return out
-
-
-def packing_means(runs) -> dict:
-    """The presheared packings' mean normal contact force [N], coordination number and area
-    fraction, averaged over the good preparations and their snapshots
-    (:func:`studies.pipeline.runs.packing_measures`)."""
-    return {key: float(np.mean([p["packing"][key] for p in runs.good]))
-            for key in ("mean_normal_force", "mean_consolidation_force", "coordination",
-                        "area_fraction")}
 
 
 def plot_loci(results, tests, path):

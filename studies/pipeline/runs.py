@@ -328,6 +328,13 @@ class ReplicatedRuns:
     def good(self) -> list:
         return [p for p in self.preparations if "failed" not in p]
 
+    def packing(self) -> dict:
+        """The good preparations' packing measures (:func:`packing_measures`: mean normal and
+        consolidation force [N], coordination number, area fraction), averaged over the
+        preparations and their snapshots."""
+        return {key: float(np.mean([p["packing"][key] for p in self.good]))
+                for key in self.good[0]["packing"]}
+
 
 def replicated_runs(runner: Runner, loci: list[list[RunSpec]], shear_fractions, *,
                     failure_window=FAILURE_WINDOW, **settings) -> list[ReplicatedRuns]:
