@@ -2,8 +2,9 @@
 Table 1), by the replicated shear test.
 
 ``python -m studies.yield_locus [--quick] [--laws hooke,kc2e8,kc8e8] [--particles N]
-[--inertial I] [--preparations P] [--snapshots K] [--kappa-s K] [--seed S] [--workers N]
-[--scheduler ADDRESS] [--fresh] --out DIR`` (options, ranges and exit statuses: ``--help`` and
+[--inertial I] [--preparations P] [--snapshots K] [--kappa-s K] [--seed S] [--max-strain E]
+[--failure-strain E] [--failure-window A,B] [--rest T] [--workers N] [--scheduler ADDRESS]
+[--fresh] --out DIR`` (options, ranges and exit statuses: ``--help`` and
 ``docs/cli.md``)
 
 For each law (Hooke + constant adhesion; cohesive kc = 2e8; cohesive kc = 8e8 N/m, all with
@@ -55,8 +56,9 @@ from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.dem.vtk import export
-from studies.pipeline.runs import (QUICK_CRITICAL, critical_preshear_spec, evaluate_replicated,
-                                   replicated_runs)
+from studies.pipeline.runs import (CURVE_SETTINGS, FAILURE_WINDOW, QUICK_CRITICAL,
+                                   REPLICATED_SETTINGS, critical_preshear_spec,
+                                   evaluate_replicated, replicated_runs)
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 
@@ -76,6 +78,18 @@ def law_list(text: str) -> list[str]:
         raise argparse.ArgumentTypeError(
             f"{text!r} is not allowed: must be a comma-separated list of {', '.join(LAWS)}")
     return list(dict.fromkeys(names))
+
+
+def strain_window(text: str) -> tuple[float, float]:
+    """An argparse ``type``: ``A,B``, two strains with 0 <= A < B."""
+    try:
+        a, b = (float(part) for part in text.split(","))
+    except ValueError:
+        a = b = float("nan")
+    if not 0.0 <= a < b:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed: must be two strains A,B with 0 <= A < B, e.g. 0.15,0.3")
+    return (a, b)
 
 
 def preparation_specs(law, *, particles, inertial, kappa_s, preparations, snapshots, seed,
@@ -258,8 +272,27 @@ def main(argv=None):
                                 "(default: %(default)g)")
     arguments.add_argument("--seed", type=integer(0), default=1,
                            help="seed of the first packing (the others: seed + 1, ...)")
+    arguments.add_argument("--max-strain", type=real(0.5, 50), default=None,
+                           help="most preshear strain to reach a critical state (default: "
+                                f"{REPLICATED_SETTINGS['max_strain']:g})")
+    arguments.add_argument("--failure-strain", type=real(0, 2, low_open=True), default=None,
+                           help="shear strain of every curve at sigma_sh (default: "
+                                f"{CURVE_SETTINGS['failure_strain']:g})")
+    arguments.add_argument("--failure-window", type=strain_window, default=None,
+                           help="A,B: the strain window of the failure stress, 0 <= A < B <= "
+                                "the failure strain (default: "
+                                f"{FAILURE_WINDOW[0]:g},{FAILURE_WINDOW[1]:g})")
+    arguments.add_argument("--rest", type=real(1, 1e4), default=None,
+                           help="contact times of rest at sigma_sh before the shear (default: "
+                                f"{CURVE_SETTINGS['relax_contacts']:g})")
     add_run_options(arguments, store=True)
     options = arguments.parse_args(argv)
+    failure_strain = (options.failure_strain if options.failure_strain is not None
+                      else CURVE_SETTINGS["failure_strain"])
+    window = options.failure_window if options.failure_window is not None else FAILURE_WINDOW
+    if not window[1] <= failure_strain:
+        arguments.error(f"argument --failure-window: {window[0]:g},{window[1]:g} is not "
+                        f"allowed: must end at or before the failure strain {failure_strain:g}")
     settings = dict(
         particles=options.particles if options.particles is not None else
         by_mode(options, 2000, 100),
@@ -269,10 +302,16 @@ def main(argv=None):
         snapshots=options.snapshots if options.snapshots is not None else by_mode(options, 4, 2),
         kappa_s=options.kappa_s, seed=options.seed)
     start = time.perf_counter()
-    critical = QUICK_CRITICAL if options.quick else {}
+    critical = dict(QUICK_CRITICAL if options.quick else {})
+    if options.max_strain is not None:
+        critical["max_strain"] = options.max_strain
+    curve = {key: value for key, value in (("failure_strain", options.failure_strain),
+                                           ("relax_contacts", options.rest))
+             if value is not None}
     loci = [preparation_specs(law, **settings, **critical) for law in options.laws]
     with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
-        runs_by_law = dict(zip(options.laws, replicated_runs(runner, loci, FRACTIONS)))
+        runs_by_law = dict(zip(options.laws, replicated_runs(runner, loci, FRACTIONS,
+                                                             failure_window=window, **curve)))
     results, tests = {}, {}
     for name, runs in runs_by_law.items():
         locus, why = evaluate_replicated(runs.test) if runs.test is not None else \
@@ -299,7 +338,8 @@ def main(argv=None):
         **results, "settings": {**settings, "sigma_pre": SIGMA_PRE, "fractions": FRACTIONS,
                                 "quick": options.quick,
                                 "thickness_convention": "L_z = mean diameter"},
-        "critical_state_test": critical or "default (docs/physics.md section 8)",
+        "protocol": {**REPLICATED_SETTINGS, **CURVE_SETTINGS, **critical, **curve,
+                     "failure_window": window},
         "markdown": table, "wall_seconds": elapsed,
         "runs": {"computed": runner.computed, "reused": runner.reused}})
     print(table)

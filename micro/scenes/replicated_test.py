@@ -296,7 +296,9 @@ def assemble(preshears, curves, targets, *, failure_window=(0.03, 0.12),
                                           for group in curves):
         raise ParameterError("curves", [len(group) for group in curves],
                              f"{len(targets)} groups of {preparations} x {snapshots} curves")
-    a, b = _check_window(failure_window, min(float(c.strain[-1]) for g in curves for c in g))
+    # the window is checked against the shear strain where the curves are made (their last
+    # sample falls short of it by up to a sample interval); here it must hold samples
+    a, b = _check_window(failure_window, math.inf)
     steady_tau = [trend(p.strain, p.tau) for p in preshears]
     sigma_pre = float(np.mean([p.sigma.mean() for p in preshears]))
     tau_pre_values = tuple(float(line.mean) for line in steady_tau)

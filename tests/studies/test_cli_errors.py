@@ -113,6 +113,11 @@ CASES = [
     ("studies.yield_locus", ["--preparations", "0"],
      ["argument --preparations: 0 is not allowed", "an integer in [1, 64]"]),
     ("studies.yield_locus", ["--kappa-s", "1"], ["argument --kappa-s: 1 is not allowed"]),
+    ("studies.yield_locus", ["--failure-window", "0.2,0.1"],
+     ["argument --failure-window: '0.2,0.1' is not allowed", "0 <= A < B"]),
+    ("studies.yield_locus", ["--failure-window", "0.1,0.3"],
+     ["argument --failure-window: 0.1,0.3 is not allowed", "failure strain 0.15"]),
+    ("studies.yield_locus", ["--rest", "0"], ["argument --rest: 0 is not allowed"]),
     ("studies.yield_locus", ["--scheduler", "nowhere"],
      ["argument --scheduler: 'nowhere' is not allowed", "host:port"]),
     # studies.accuracy_cost

@@ -70,6 +70,19 @@ def test_yield_locus_study_quick(tmp_path, capsys):
         assert again["hooke"]["cohesion"] == pytest.approx(good["hooke"]["cohesion"], rel=1e-12)
 
 
+def test_protocol_options_reach_the_runs(tmp_path):
+    """--failure-strain, --failure-window and --rest change the curves (and are recorded)."""
+    yield_locus.main(["--quick", "--laws", "hooke", "--failure-strain", "0.25",
+                      "--failure-window", "0.1,0.25", "--rest", "10", "--out", str(tmp_path)])
+    saved = json.loads((tmp_path / "results.json").read_text())
+    protocol = saved["protocol"]
+    assert protocol["failure_strain"] == 0.25 and protocol["relax_contacts"] == 10.0
+    assert protocol["failure_window"] == [0.1, 0.25]
+    with h5py.File(tmp_path / "yield_locus.h5") as handle:
+        for curve in handle["hooke/curves"].values():
+            assert curve["strain"][-1] == pytest.approx(0.25, abs=0.01)
+
+
 def test_a_failed_run_or_a_rejected_locus_is_reported_not_raised():
     """A physical outcome is a result: a law whose preparations all failed gets its reason; a
     flat locus (phi_lin = 0, rejected by homogenize) gets the rejection as its row."""
