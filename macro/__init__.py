@@ -9,6 +9,7 @@ Modules (one job each):
 * :mod:`macro.mesh` - structured meshes and dof selection;
 * :mod:`macro.simple_shear`, :mod:`macro.footing` - verification problems;
 * :mod:`macro.shear_cell` - the split-box shear cell;
+* :mod:`macro.biaxial` - the plane-strain biaxial (compression) test, smooth or rough platens;
 * :mod:`macro.consistency` - the cross-scale check against a DEM yield locus;
 * :mod:`macro.io` - VTK (meshio) and JSON output;
 * ``python -m macro.verify`` - verification tables (error vs mesh size, wall time, assembly timing).
@@ -22,6 +23,7 @@ from .solver import NewtonSettings, PathResult, Solver, StepRecord
 from .simple_shear import ShearLayer, SimpleShearResult, simple_shear
 from .footing import FootingResult, bearing_capacity_factors, strip_footing
 from .shear_cell import ShearBand, ShearCellResult, SplitBox, run_shear_cell
+from .biaxial import BiaxialResult, BiaxialSpecimen, run_biaxial
 from .consistency import (ConsistencyReport, ContinuumParameters, YieldLocusData, check_consistency,
                           continuum_parameters, locus_from_mapping, write_report)
 from .io import write_json, write_vtk
@@ -34,6 +36,7 @@ __all__ = [
     "ShearLayer", "SimpleShearResult", "simple_shear",
     "FootingResult", "bearing_capacity_factors", "strip_footing",
     "ShearBand", "ShearCellResult", "SplitBox", "run_shear_cell",
+    "BiaxialResult", "BiaxialSpecimen", "run_biaxial",
     "ConsistencyReport", "ContinuumParameters", "YieldLocusData", "check_consistency",
     "continuum_parameters", "locus_from_mapping", "write_report",
     "write_json", "write_vtk",

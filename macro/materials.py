@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MohrCoulomb", "davis_shear_strength"]
+__all__ = ["MohrCoulomb", "compression_strength", "davis_shear_strength"]
 
 
 def _check_finite(name: str, value: float) -> float:
@@ -150,6 +150,40 @@ class MohrCoulomb:
         See :func:`davis_shear_strength`.
         """
         return davis_shear_strength(sigma, self.c, self.phi, self.psi)
+
+    def compression_strength(self, sigma_3):
+        r"""Plane-strain compression strength :math:`\sigma_1` [Pa] at the confining stress ``sigma_3`` [Pa].
+
+        .. math::
+
+            \sigma_1 = \sigma_3 K_p + 2c\sqrt{K_p},\qquad K_p = \frac{1 + \sin\phi}{1 - \sin\phi},
+
+        the Mohr-Coulomb criterion :math:`f = 0` solved for :math:`\sigma_1` with
+        :math:`\sigma_3` the minor principal stress. It is the limit of a homogeneous
+        plane-strain biaxial test (smooth platens) for any :math:`\psi \le \phi`: at steady
+        flow the out-of-plane plastic strain rate vanishes, so the out-of-plane stress is the
+        intermediate one. ``phi = 0`` gives Tresca's :math:`\sigma_3 + 2c`.
+
+        Parameters
+        ----------
+        sigma_3 : float or array_like
+            Confining (minor principal) stress [Pa], compression positive.
+
+        Returns
+        -------
+        float or ndarray
+            Major principal stress at failure [Pa].
+        """
+        return compression_strength(sigma_3, self.c, self.phi)
+
+
+def compression_strength(sigma_3, c, phi):
+    r"""The plane-strain compression strength of :meth:`MohrCoulomb.compression_strength`,
+    :math:`\sigma_1 = \sigma_3 K_p + 2c\sqrt{K_p}` [Pa], vectorised over ``sigma_3`` [Pa],
+    ``c`` [Pa] and ``phi`` [deg] (no range checks: c < 0 of a replicate's fit is algebra)."""
+    sine = np.sin(np.radians(np.asarray(phi, dtype=float)))
+    kp = (1.0 + sine) / (1.0 - sine)
+    return np.asarray(sigma_3, dtype=float) * kp + 2.0 * np.asarray(c, dtype=float) * np.sqrt(kp)
 
 
 def davis_shear_strength(sigma, c: float, phi: float, psi: float):

@@ -41,7 +41,7 @@ from micro.dem.scene import Box, Effects, Particles, Scene, Servo, Wall
 from micro.dem.state import State
 from micro.scenes.cell import ShearRecord, strain_origin
 from micro.scenes.scaling import Scaling, scale_for_shear
-from micro.validation import ParameterError, in_range, positive
+from micro.validation import ParameterError, in_range, non_negative, positive
 
 BOTTOM, TOP, LEFT, RIGHT = 0, 1, 2, 3
 #: the interior of the Love-Weber readings: the box inset by this many mean diameters
@@ -83,8 +83,9 @@ class BiaxialBox:
     def with_normal_stress(self, engine: Engine, sigma: float) -> Engine:
         """A new engine continuing ``engine`` with every servo aiming at the confining stress
         ``sigma`` [Pa]: the side walls at sigma H L_z of the current height H, the top wall at
-        sigma W L_z while it is still under servo (a released top wall stays released)."""
-        sigma = positive("sigma", sigma)
+        sigma W L_z while it is still under servo (a released top wall stays released).
+        sigma = 0: the walls under servo follow the packing without pushing (unconfined)."""
+        sigma = non_negative("sigma", sigma)
         scene = engine.scene
         walls = tuple(w if w.servo is None
                       else dataclasses.replace(w, servo=dataclasses.replace(w.servo,

@@ -137,13 +137,15 @@ class SteadyPreshear:
 @dataclass(frozen=True)
 class ShearCurve:
     """One shear-to-failure curve from a snapshot (module docstring, step 3): strain [-] from
-    the start of the shear at sigma_sh, tau and sigma [Pa], and the reverse strain of the
-    unloading (NaN: the cell has no unload step)."""
+    the start of the shear at sigma_sh, tau and sigma [Pa], the reverse strain of the
+    unloading (NaN: the cell has no unload step) and the cell height [m] (the dilatancy at
+    failure, :func:`homogenize.dilatancy.simple_shear_dilatancy`; None where not read)."""
 
     strain: np.ndarray = field(repr=False)
     tau: np.ndarray = field(repr=False)
     sigma: np.ndarray = field(repr=False)
     reversed_strain: float = math.nan
+    height: np.ndarray | None = field(repr=False, default=None)
 
 
 def preshear_to_critical_state(cell: Cell, *, snapshots: int = 4,
@@ -199,7 +201,8 @@ def shear_curve(cell: Cell, arrays: dict, sigma: float, *, failure_strain: float
     engine = cell.consolidate(engine, int(relax_contacts * cell.scene.steps_per_contact))
     record = cell.shear(engine, failure_strain, samples)
     return ShearCurve(strain=record.strain - record.strain[0], tau=record.tau,
-                      sigma=record.sigma, reversed_strain=float(reversed_strain))
+                      sigma=record.sigma, reversed_strain=float(reversed_strain),
+                      height=record.height)
 
 
 def _interval(values: np.ndarray) -> tuple[float, float, tuple[float, float]]:

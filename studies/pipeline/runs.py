@@ -302,7 +302,7 @@ def curve_run(spec: dict, checkpoint: dict) -> dict:
         return {"failed": f"the DEM diverged at sigma_sh = {spec['sigma']:.0f} Pa: {error}",
                 "cause": "diverged"}
     return {"strain": curve.strain, "tau": curve.tau, "sigma": curve.sigma,
-            "reversed_strain": curve.reversed_strain}
+            "height": curve.height, "reversed_strain": curve.reversed_strain}
 
 
 def steady_preshear(result: dict) -> SteadyPreshear:
@@ -317,12 +317,15 @@ def steady_preshear(result: dict) -> SteadyPreshear:
 class ReplicatedRuns:
     """The stored runs of one replicated test: the preparations' results (failed ones
     included, as results), and either the assembled :class:`ReplicatedTest` or why there is
-    none (``failed``); ``seconds``: the runs' worker seconds summed."""
+    none (``failed``); ``seconds``: the runs' worker seconds summed; ``curves``: per target
+    (the shear sigmas, then the control) the :class:`ShearCurve` s of the good preparations,
+    preparation by preparation, snapshot by snapshot (None without a test)."""
 
     preparations: list
     test: ReplicatedTest | None
     failed: str | None
     seconds: float
+    curves: list | None = None
 
     @property
     def good(self) -> list:
@@ -389,7 +392,7 @@ def replicated_runs(runner: Runner, loci: list[list[RunSpec]], shear_fractions, 
                   for t in range(len(targets))]
         test = assemble([steady_preshear(pres[k]) for k in good], curves, targets,
                         failure_window=failure_window, seconds=seconds)
-        out.append(ReplicatedRuns(preparations, test, None, seconds))
+        out.append(ReplicatedRuns(preparations, test, None, seconds, curves))
     return out
 
 
@@ -423,5 +426,7 @@ def evaluate_replicated(test: ReplicatedTest, *, above_tolerance: float | None =
 def _curve(result: dict) -> ShearCurve:
     return ShearCurve(strain=np.asarray(result["strain"]), tau=np.asarray(result["tau"]),
                       sigma=np.asarray(result["sigma"]),
+                      height=None if result.get("height") is None
+                      else np.asarray(result["height"]),
                       reversed_strain=math.nan if result["reversed_strain"] is None
                       else float(result["reversed_strain"]))  # NaN is stored as null

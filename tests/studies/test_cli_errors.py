@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[2]
 COMMANDS = {
     "studies.accuracy_cost": True, "studies.afm_fit": True, "studies.calibration": True,
     "studies.cohesion_vs_adhesion": True, "studies.contact_law": True,
+    "studies.cross_scale": True,
     "studies.effect_cost": True, "studies.fields": True, "studies.macro_check": True,
     "studies.shear_band": True, "studies.shear_porosity": True, "studies.yield_locus": True,
     "micro.bench": False, "micro.afm.bench": False, "micro.afm.sample": False,
@@ -55,6 +56,14 @@ CASES = [
      ["argument --mu-start: -0.5 is not allowed", "in [0.05, 1.5]"]),
     ("studies.calibration", ["--workers", "0"],
      ["argument --workers: 0 is not allowed", "an integer in [1, 256]"]),
+    # studies.cross_scale
+    ("studies.cross_scale", ["--law", "tresca"],
+     ["argument --law: 'tresca' is not allowed", "hooke, kc2e8, kc8e8"]),
+    ("studies.cross_scale", ["--perturb-cohesion", "0"],
+     ["argument --perturb-cohesion: 0 is not allowed"]),
+    ("studies.cross_scale", ["--fem-ny", "5"], ["argument --fem-ny: 5 is not allowed",
+                                                "must be even"]),
+    ("studies.cross_scale", ["--boxes", "1"], ["argument --boxes: 1 is not allowed"]),
     # studies.cohesion_vs_adhesion
     ("studies.cohesion_vs_adhesion", ["--seed", "-1"],
      ["argument --seed: -1 is not allowed", "an integer >= 0"]),
