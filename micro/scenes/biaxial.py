@@ -10,7 +10,8 @@ integral term (``Servo(integral_gain=None)``), so sigma_3 is held without a lag 
 lateral dilation and independently of how the run is sampled. Walls: the side walls are smooth
 by default (their own wall law: the particles' normal law without adhesion and without friction,
 ``side_wall_friction=0``; a positive value gives Coulomb friction mu_w, ``None`` the particles'
-law), the platens (top and bottom) are rough: the particles' law, friction and adhesion included.
+law), the platens (top and bottom) are rough by default: the particles' law, friction and
+adhesion included (``platen_friction`` None; 0 makes them smooth like the side walls).
 
 Readings: sigma_1 on the top wall, sigma_3 on the side walls, and the same two from the interior
 Love-Weber stress sigma_ab = sum_c f_a l_b / (A_in L_z) over the contacts whose midpoints lie in
@@ -191,12 +192,15 @@ def biaxial_box(model: ContactModel, *, sigma_3: float, particles: int = 200,
                 area_fraction: float = 0.82, aspect: float = 2.0, seed: int = 0,
                 kappa_s: float = 1e3, inertial: float = 3e-4,
                 effects: Effects = Effects(), relaxation_contacts: float = 1.0,
-                side_wall_friction: float | None = 0.0) -> BiaxialBox:
+                side_wall_friction: float | None = 0.0,
+                platen_friction: float | None = None) -> BiaxialBox:
     """A biaxial box of ``particles`` discs, height/width ``aspect``, confined at ``sigma_3``.
 
     ``side_wall_friction``: the side walls' Coulomb coefficient mu_w with the particles' normal
     law without adhesion (0, default: smooth walls); ``None``: the particles' law (friction and
-    adhesion as between particles). The platens always have the particles' law. The servos have
+    adhesion as between particles). ``platen_friction``: the platens' law the same way (None,
+    default: the particles' law, rough platens; 0: smooth platens, frictionless and
+    non-adhesive, for a homogeneous test against the closed form). The servos have
     the critically damped integral term, so the proportional lag behind the lateral dilation
     (before it: sigma_3 +7.5 % at I = 3e-4, tau = 1 t_c on 200 frictional discs) is gone."""
     positive("sigma_3", sigma_3)
@@ -218,12 +222,13 @@ def biaxial_box(model: ContactModel, *, sigma_3: float, particles: int = 200,
     top = float(np.max(position[:, 1] + packing.radius))
     servo = Servo(sigma_3, relaxation_contacts=relaxation_contacts, integral_gain=None)
     side = side_wall_law(scaled, side_wall_friction)
+    platen = side_wall_law(scaled, platen_friction)
     # the top wall starts under a servo too (isotropic consolidation); BiaxialBox.shear
     # switches it to the prescribed axial velocity. Each servo's length follows the walls it
     # spans (the platens' the side walls, the sides' the bottom and the top), as do their
     # stresses (Engine.wall_stress)
-    walls = (Wall((0.0, 1.0), 0.0, span=(LEFT, RIGHT)),
-             Wall((0.0, -1.0), -top, servo=servo, span=(LEFT, RIGHT)),
+    walls = (Wall((0.0, 1.0), 0.0, span=(LEFT, RIGHT), contact=platen),
+             Wall((0.0, -1.0), -top, servo=servo, span=(LEFT, RIGHT), contact=platen),
              Wall((1.0, 0.0), 0.0, servo=servo, contact=side, span=(BOTTOM, TOP)),
              Wall((-1.0, 0.0), -width, servo=servo, contact=side, span=(BOTTOM, TOP)))
     scene = Scene(disc, scaled, Box((-width, -height), (2 * width, 2 * height), (False, False)),

@@ -143,6 +143,16 @@ def peak_stress(sigma_1) -> float:
     return float(np.convolve(np.asarray(sigma_1, float), kernel, mode="valid").max())
 
 
+def window_stress(axial_strain, volumetric_strain, sigma_1, window) -> float:
+    """The mean sigma_1 [Pa] of a DEM box over the window (a, b) of the maximum shear strain
+    gamma = eps_1 - eps_3 = 2 eps_1 - eps_v (compression positive): the estimator of the
+    shear test's failure stress (a window mean over its shear strain, not a peak) applied to
+    the box, a diagnostic next to the peak."""
+    gamma = 2.0 * np.asarray(axial_strain) - np.asarray(volumetric_strain)
+    inside = (gamma >= window[0]) & (gamma <= window[1])
+    return float(np.asarray(sigma_1)[inside].mean()) if inside.any() else math.nan
+
+
 def mean_interval(values) -> tuple[float, list[float] | None]:
     """Mean and Student-t 95 % interval of replicates (None for one)."""
     values = np.asarray(values, float)
@@ -172,9 +182,11 @@ def moduli(results) -> dict:
 
 
 def verdict(dem: float, dem_ci, fem: float, fem_ci, allowance: float = 0.0
-            ) -> tuple[float, bool]:
-    """(relative difference (fem - dem) / dem, passed) by the rule of the module docstring;
-    a missing interval counts as zero width."""
+            ) -> tuple[float, bool, float]:
+    """(relative difference (fem - dem) / dem, passed, tolerance) by the rule of the module
+    docstring; the tolerance is the accepted |fem - dem| over dem (a check whose tolerance is
+    of the order of the value itself cannot tell a good prediction from a bad one); a missing
+    interval counts as zero width."""
     def half(ci, value, towards):
         if ci is None:
             return 0.0
@@ -182,4 +194,5 @@ def verdict(dem: float, dem_ci, fem: float, fem_ci, allowance: float = 0.0
 
     spread = math.hypot(half(dem_ci, dem, fem), half(fem_ci, fem, dem))
     passed = abs(fem - dem) <= spread + allowance
-    return (fem - dem) / dem if dem else math.inf, bool(passed)
+    relative = (lambda x: x / abs(dem) if dem else math.inf)
+    return relative(fem - dem), bool(passed), relative(spread + allowance)

@@ -3,9 +3,16 @@
 ``biaxial_run(spec)``: one biaxial box (:mod:`micro.scenes.biaxial`: smooth servo side walls,
 rough platens) of Luding's law with Coulomb friction, filled at ``area_fraction`` (the
 periodic cell's critical-state area fraction: the packing starts in the state the shear test
-measured) with every effect of the law on, consolidated isotropically at sigma_pre (the shear
-test's preshear stress) until the box is at rest, unloaded isotropically to sigma_3 (0: the side
-walls follow the packing without pushing, an unconfined test) and held still. Then a
+measured) with every effect of the law on, consolidated isotropically at the stress ``consolidation`` (the check's
+choice: the steady-state major principal stress sigma_1 of the shear test, or its sigma_pre)
+until the box is at rest, unloaded isotropically to sigma_3 (0: the side
+walls follow the packing without pushing, an unconfined test) and held still. Both rests run
+under proportional servos: with the box's PI servos a 1,000-disc box unloaded to 600 Pa came
+to no rest in 1.2 million steps in two of four seeds (one held its side walls at 3-18 Pa for
+12,000 contact times, the other's sigma_1 swung +-10 % with a period of 8,000), while the
+proportional servos of the same box settle to 600 Pa on every wall within 5 chunks of 400
+contact times. The compression has the PI servos back (against the lag behind the lateral
+dilation, :mod:`micro.scenes.biaxial`). Then a
 quasi-static **small-strain probe**: the box at rest is read (:func:`wall_reading`, sigma_1,
 sigma_3 and area averaged over the last of the hold), compressed by ``probe_strain`` at the
 test's rate, held still until at rest again and read again; the two readings give the
@@ -22,6 +29,8 @@ consolidation's steps and the dimensionless groups. A diverged run is a result
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from micro.dem.engine import SimulationDiverged
@@ -37,15 +46,19 @@ CONSOLIDATION_CONTACTS = 400.0
 MAX_CHUNKS = 60
 
 
-def biaxial_spec(*, k1, k2, kc, f0, mu, particles, seed, inertial, sigma_pre, sigma_3,
+def biaxial_spec(*, k1, k2, kc, f0, mu, particles, seed, inertial, consolidation, sigma_3,
                  area_fraction, restitution=0.5, kappa_s=1e3, probe_strain=2e-4,
-                 axial_strain=0.06, samples=60) -> RunSpec:
-    """The spec of one biaxial test (module docstring); stresses in Pa."""
+                 axial_strain=0.06, samples=60, platen_friction=None, **extra) -> RunSpec:
+    """The spec of one biaxial test (module docstring); stresses in Pa; ``platen_friction``
+    of :func:`micro.scenes.biaxial.biaxial_box` (None: rough platens, the particles' law; 0:
+    smooth); ``extra``: e.g. ``phi_f`` of a fitted law (:func:`studies.pipeline.runs.model_of`)."""
     return RunSpec("biaxial", biaxial_run, dict(
         k1=k1, k2=k2, kc=kc, f0=f0, mu=mu, restitution=restitution, particles=particles,
-        seed=seed, inertial=inertial, kappa_s=kappa_s, sigma_pre=float(sigma_pre),
+        seed=seed, inertial=inertial, kappa_s=kappa_s, consolidation=float(consolidation),
         sigma_3=float(sigma_3), area_fraction=float(area_fraction),
-        probe_strain=probe_strain, axial_strain=axial_strain, samples=samples))
+        probe_strain=probe_strain, axial_strain=axial_strain, samples=samples,
+        **({} if platen_friction is None else {"platen_friction": float(platen_friction)}),
+        **extra))
 
 
 def _box_area(state) -> float:
@@ -54,17 +67,18 @@ def _box_area(state) -> float:
 
 
 def _at_rest(box, engine, sigma) -> tuple[bool, int]:
-    """Hold ``engine`` in chunks until the box is at rest (module constants); (reached,
-    steps)."""
+    """Hold ``engine`` in chunks of :data:`CONSOLIDATION_CONTACTS` contact times until the box
+    is at rest: the box area (read as :func:`wall_reading` averages it) changes by less than
+    :data:`AREA_TOLERANCE` from one chunk to the next and the mean sigma_1 and sigma_3 of the
+    chunk are within :data:`STRESS_TOLERANCE` of ``sigma`` [Pa] (not checked at sigma = 0);
+    (reached, steps)."""
     chunk = int(CONSOLIDATION_CONTACTS * engine.scene.steps_per_contact)
     area = _box_area(engine.state)
     for k in range(1, MAX_CHUNKS + 1):
-        box.consolidate(engine, chunk)
-        now = _box_area(engine.state)
-        stress = np.abs(engine.wall_stress()[[TOP, LEFT, RIGHT], 0])
+        sigma_1, sigma_3, now = wall_reading(box, engine, chunk)
         settled = abs(now - area) <= AREA_TOLERANCE * now
-        held = np.all(np.abs(stress - sigma) <= STRESS_TOLERANCE * max(sigma, 1e-300)) \
-            if sigma > 0 else True
+        held = sigma <= 0 or max(abs(sigma_1 - sigma), abs(sigma_3 - sigma)) \
+            <= STRESS_TOLERANCE * sigma
         if settled and held:
             return True, k * chunk
         area = now
@@ -84,21 +98,36 @@ def wall_reading(box, engine, steps: int, pieces: int = 8) -> np.ndarray:
     return np.mean(rows[pieces // 2:], axis=0)
 
 
+def with_integral_gain(engine, gain):
+    """A new engine continuing ``engine`` with every wall servo's integral gain set to
+    ``gain`` (0: proportional only; None: the critically damped PI of the box)."""
+    scene = engine.scene
+    walls = tuple(w if w.servo is None else
+                  dataclasses.replace(w, servo=dataclasses.replace(w.servo, integral_gain=gain))
+                  for w in scene.walls)
+    return engine.continue_with(scene.replace(walls=walls))
+
+
 def biaxial_run(spec: dict) -> dict:
-    box = biaxial_box(model_of(spec), sigma_3=spec["sigma_pre"], particles=spec["particles"],
+    box = biaxial_box(model_of(spec), sigma_3=spec["consolidation"], particles=spec["particles"],
                       seed=spec["seed"], kappa_s=spec["kappa_s"], inertial=spec["inertial"],
-                      area_fraction=spec["area_fraction"])
+                      area_fraction=spec["area_fraction"],
+                      platen_friction=spec.get("platen_friction"))
     try:
-        engine = box.engine()
-        consolidated, steps = _at_rest(box, engine, spec["sigma_pre"])
+        # the rests under proportional servos, the compression under the PI ones (module
+        # docstring)
+        engine = with_integral_gain(box.engine(), 0.0)
+        consolidated, steps = _at_rest(box, engine, spec["consolidation"])
         if not consolidated:
-            return {"failed": f"the box was not at rest at sigma_pre after {steps} steps",
+            return {"failed": f"the box was not at rest at the consolidation stress after "
+                              f"{steps} steps",
                     "cause": "consolidation"}
         engine = box.with_normal_stress(engine, spec["sigma_3"])
         unloaded, more = _at_rest(box, engine, spec["sigma_3"])
         if not unloaded:
             return {"failed": f"the box was not at rest at sigma_3 after {more} steps",
                     "cause": "consolidation"}
+        engine = with_integral_gain(engine, None)
         state = engine.state
         area_fraction = float(np.pi * np.sum(state.radius ** 2) / _box_area(state))
         hold = int(CONSOLIDATION_CONTACTS * engine.scene.steps_per_contact)
@@ -113,7 +142,7 @@ def biaxial_run(spec: dict) -> dict:
         return {"failed": f"the DEM diverged at sigma_3 = {spec['sigma_3']:.0f} Pa: {error}",
                 "cause": "diverged"}
     engine.advance(1, observe=True)
-    groups = engine.dimensionless_groups(stress=max(spec["sigma_pre"], 1e-300))
+    groups = engine.dimensionless_groups(stress=max(spec["consolidation"], 1e-300))
     return {"axial_strain": record.strain, "height": record.height,
             **{key: np.asarray(value) for key, value in record.extras.items()},
             "probe": {"axial_strain": np.array([0.0, probed]),

@@ -22,13 +22,16 @@
    coarse-grained fields of the central presheared cell (Gaussian w = d/2 on a d/4 grid, at
    least the kernel's support, 5 w, inside the periodic box, whose images the kernel does not
    wrap).
-5. **Continuum check** of the central locus with the FEM split box
-   (:func:`macro.consistency.check_consistency`): the DEM tau of each point with its 95 %
-   prediction interval about the fitted locus (t quantile, n - 2 degrees of freedom) against
-   the FEM limit stress plus the stated FEM discretisation allowance.
+5. **Continuum prediction** (:mod:`studies.cross_scale.check`, docs/cross_scale.md): the
+   central law's replicated shear test on the periodic cell (four packings) gives c, phi (Davis'
+   reading with the measured dilatancy psi) with intervals over the packings; the Mohr-Coulomb
+   FEM biaxial (:mod:`macro.biaxial`) then predicts the peak sigma_1 of DEM biaxial boxes of the
+   same law, which it never saw, at sigma_3 = 0 - 1 sigma_pre; each prediction holds or not
+   against the boxes' mean and interval. (The split box's consistency check is
+   ``python -m studies.macro_check``: it returns the locus it is handed.)
 6. **Report** in ``--out`` (default ``results/pipeline``): ``report.md`` and the self-contained
    ``report.html``, ``results.json``, ``pipeline.h5`` (AFM data, fit, shear records, points,
-   loci), the VTK fields (``fields.vti``, ``cell_*.vtu``, ``fem_point*.vtu``) and the PNG
+   loci), the VTK fields (``fields.vti``, ``cell_*.vtu``, ``fem_biaxial_*.vtu``) and the PNG
    figures. The last printed line is a JSON object with the headline numbers.
 
 ``--quick`` (under 2 minutes on 2 cores): 100 discs at I = 1e-2, three shear points, the three
@@ -40,6 +43,7 @@ shear stresses of the low and high sets at the same normal stresses.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -53,12 +57,8 @@ from scipy import stats
 
 from homogenize.coarse_grain import Gaussian, Grid, coarse_grain
 from homogenize.field_io import write_hdf5, write_vtk
-from homogenize.linear_fit import prediction_half_width
 from homogenize.snapshot import Snapshot
 from homogenize.yield_locus import evaluate
-from macro.consistency import YieldLocusData, check_consistency, write_report
-from macro.io import write_vtk as write_fem_vtk
-from macro.shear_cell import SplitBox
 from micro.afm.fit import fit_pull_off
 from micro.afm.io import ImplausibleDataWarning, read_pull_off_csv
 from micro.cli import integer, one_line, real, run
@@ -68,9 +68,10 @@ from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.dem.vtk import export
+from studies.cross_scale.check import CheckSettings, dem_runs as check_runs, evaluate_check
 from studies.afm_fit import add_afm_options, bond_number, check_afm_options, plot as afm_figure
 from studies.pipeline import report
-from studies.pipeline.runs import preshear_spec, yield_runs
+from studies.pipeline.runs import QUICK_CRITICAL, preshear_spec, yield_runs
 from studies.pipeline.uncertainty import (NOMINAL_AREA_FRACTION, NOMINAL_COORDINATION,
                                           parameter_sets, typical_contact_force)
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
@@ -91,29 +92,36 @@ class Mode:
     failure_strain: float
     conjugate: bool
     bootstrap: int
-    fem_ny: int
-    fem_steps: int
+    check: CheckSettings
     note: str
 
 
 MODES = {
-    "default": Mode("default", 200, 1e-3, (0.2, 0.4, 0.6, 0.8), 0.3, True, 2000, 8, 30,
-                    "200 discs per cell at I = 1e-3, four shear points, five parameter sets."),
-    "quick": Mode("quick", 100, 1e-2, (0.2, 0.4, 0.6, 0.8), 0.2, False, 500, 4, 15,
+    "default": Mode("default", 200, 1e-3, (0.2, 0.4, 0.6, 0.8), 0.3, True, 2000,
+                    CheckSettings(particles=400, box_particles=400, preparations=4,
+                                  snapshots=2, boxes=4, fem_ny=8),
+                    "200 discs per cell at I = 1e-3, four shear points, five parameter sets; "
+                    "the continuum prediction on 400-disc cells and boxes."),
+    "quick": Mode("quick", 100, 1e-2, (0.2, 0.4, 0.6, 0.8), 0.2, False, 500,
+                  CheckSettings(particles=100, box_particles=100, preparations=4, snapshots=1,
+                                boxes=3, fem_ny=4, critical=QUICK_CRITICAL),
                   "Quick mode gives up accuracy for time: 100 discs per cell at I = 1e-2 (ten "
                   "times the default rate, at the edge of the quasi-static regime), a shorter "
-                  "failure strain (0.2), no conjugate sets, a coarse FEM mesh (ny = 4, 5 % FEM allowance). Its "
-                  "locus scatters more than the default one; use the default for numbers."),
+                  "failure strain (0.2), no conjugate sets, a continuum prediction from 100-disc "
+                  "cells and boxes (whose sizes bias it: docs/cross_scale.md) on a coarse FEM "
+                  "mesh (ny = 4). Its locus scatters more than the default one; use the default "
+                  "for numbers."),
 }
 
 
 #: the files a pipeline run writes into ``--out`` (cleared before each run; ``runs/`` is kept)
 OWNED = ("report.md", "report.html", "results.json", "pipeline.h5", "fields.vti", "fields.h5",
-         "*.png", "cell_*.vtu", "fem_check.*", "fem_point*.vtu")
+         "*.png", "cell_*.vtu", "fem_biaxial_*.vtu", "fem_check.*", "fem_point*.vtu")
 FIGURES = {"AFM fit": "afm_fit.png", "Fitted contact law": "contact_law.png",
            "Preshear curves": "shear_curves.png",
            "Yield locus with Mohr circles and the adhesion band": "yield_locus.png",
-           "FEM continuum check": "fem_check.png", "Field maps": "fields.png"}
+           "Continuum prediction of the DEM biaxial boxes": "predictions.png",
+           "DEM boxes and FEM curves": "curves.png", "Field maps": "fields.png"}
 
 
 def _arguments(argv):
@@ -149,17 +157,6 @@ def _fit(options):
             warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                    warning.lineno)
     return data, source, fit, notes
-
-
-def _prediction_intervals(points, residual_std):
-    """95 % prediction interval of each tau about the fitted line (None below 3 points)."""
-    points = np.asarray(points, dtype=float)
-    n = len(points)
-    if n < 3 or residual_std is None:
-        return None
-    sigma = points[:, 0]
-    half = prediction_half_width(sigma, sigma, residual_std, confidence=0.95)
-    return [(float(tau - h), float(tau + h)) for tau, h in zip(points[:, 1], half)]
 
 
 def _ok(run: dict) -> bool:
@@ -260,37 +257,6 @@ def _fields(chain, out):
     return fields
 
 
-def _fem(chain, mode, out):
-    """The FEM split-box check of ``chain``'s locus: a dict with ``passed`` and the points, or
-    with ``skipped`` (why it could not run) and ``passed`` False."""
-    locus = chain["locus"]
-    if locus is None:
-        return {"passed": False, "points": [], "skipped": "no central yield locus to check "
-                                                          "(see the yield-locus stage)"}
-    data = YieldLocusData(locus["cohesion"], locus["phi_lin"], list(locus["shear_points"]),
-                          tau_interval=_prediction_intervals(locus["shear_points"],
-                                                             locus["residual_std"]))
-    allowance = 0.03 if mode.fem_ny >= 8 else 0.05
-    try:
-        check = check_consistency(data, box=SplitBox(3.0, 1.0, mode.fem_ny),
-                                  n_steps=mode.fem_steps, fem_tolerance=allowance,
-                                  keep_solvers=True)
-    except ValueError as error:       # the locus is outside what the continuum model takes
-        return {"passed": False, "points": [], "skipped": f"FEM not set up: {one_line(error)}"}
-    write_report(check, out, stem="fem_check")
-    for k, run_ in enumerate(check.runs):
-        write_fem_vtk(out / f"fem_point{k}.vtu", run_.solver)
-    p = check.parameters
-    return {"c": p.c, "phi": p.phi, "psi": p.psi, "interpretation": p.interpretation,
-            "tolerance": f"the 95 % prediction interval of each DEM point about the locus (t, "
-                         f"n - 2 degrees of freedom), plus a FEM allowance of {allowance:.0%} "
-                         f"(ny = {mode.fem_ny})",
-            "passed": check.passed,
-            "points": [{"sigma": q.sigma, "tau_dem": q.tau_dem, "tau_low": q.tau_low,
-                        "tau_high": q.tau_high, "tau_locus": q.tau_locus, "tau_fem": q.tau_fem,
-                        "passed": q.passed} for q in check.points]}
-
-
 def _write_hdf5(path, data, fit, chains):
     with h5py.File(path, "w") as handle:
         for name in ("preload", "pull_off", "preload_sigma", "pull_off_sigma"):
@@ -318,7 +284,7 @@ def _write_hdf5(path, data, fit, chains):
                 group.attrs["locus_error"] = chain["error"]
 
 
-def _failures(chains, fem, field_error):
+def _failures(chains, continuum, field_error):
     """Every physical outcome that left a gap in the report: (stage, what, why)."""
     out = []
     for chain in chains:
@@ -334,12 +300,15 @@ def _failures(chains, fem, field_error):
             out.append({"stage": "yield locus", "what": role, "why": chain["error"]})
     if field_error:
         out.append({"stage": "fields", "what": "central cell", "why": field_error})
-    if "skipped" in fem:
-        out.append({"stage": "FEM check", "what": "central locus", "why": fem["skipped"]})
-    elif not fem["passed"]:
-        bad = [f"{q['sigma']:.0f} Pa" for q in fem["points"] if not q["passed"]]
-        out.append({"stage": "FEM check", "what": "central locus",
-                    "why": f"FEM limit outside the DEM interval at {', '.join(bad)}"})
+    if continuum["why_not"]:
+        out.append({"stage": "continuum prediction", "what": "central law",
+                    "why": continuum["why_not"]})
+    elif not continuum["passed"]:
+        bad = [f"{p['sigma_3']:.0f} Pa" for p in continuum["predictions"]
+               if not p.get("passed", False)]
+        out.append({"stage": "continuum prediction", "what": "central law",
+                    "why": f"the FEM prediction misses the DEM boxes at sigma_3 = "
+                           f"{', '.join(bad)}"})
     return out
 
 
@@ -371,6 +340,10 @@ def main(argv=None):
         print(f"AFM fit: f0 = {fit.f0:.4g} N, kc = {fit.kc:.4g} N/m; {len(sets)} parameter sets",
               flush=True)
         pres, points = _dem_runs(options, mode, particles, fit, sets, runner)
+        check = dataclasses.replace(mode.check, seed=options.seed, sigma_pre=SIGMA_PRE)
+        law = {"k1": fit.k1, "k2": fit.k2, "kc": sets[0].kc, "f0": sets[0].f0,
+               "phi_f": fit.phi_f, "mu": options.mu, "restitution": 0.5}
+        prediction_runs, boxes = check_runs(runner, law, check)
     dem_seconds = time.perf_counter() - start
 
     chains = []
@@ -384,8 +357,8 @@ def main(argv=None):
         _fields(chains[0], out)
     else:
         field_error = "the central preshear failed"
-    fem = _fem(chains[0], mode, out)
-    failures = _failures(chains, fem, field_error)
+    continuum = evaluate_check(prediction_runs, boxes, check, out)
+    failures = _failures(chains, continuum, field_error)
 
     report.shear_curves_figure(chains, out / "shear_curves.png")
     report.yield_locus_figure(chains, band, SIGMA_PRE, out / "yield_locus.png")
@@ -395,9 +368,11 @@ def main(argv=None):
              "pipeline.h5": "AFM data and fit, shear records, points and loci per set",
              "fields.vti": "coarse-grained fields (VTK image data)",
              "fields.h5": "the same fields (HDF5)", "cell_particles.vtu": "presheared packing",
-             "cell_contacts.vtu": "its contact network", "fem_check.json": "FEM check",
+             "cell_contacts.vtu": "its contact network",
              "runs/": "the stored DEM runs (reused on a rerun)"}
-    files.update({f"fem_point{k}.vtu": "FEM fields at shear point k" for k in range(len(fem["points"]))})
+    files.update({f"fem_biaxial_{p['sigma_3']:.0f}.vtu": "FEM fields of the biaxial "
+                  f"prediction at sigma_3 = {p['sigma_3']:.0f} Pa"
+                  for p in continuum["predictions"]})
     files = {name: what for name, what in files.items()
              if name.startswith("report.") or name == "results.json" or (out / name).exists()}
     central = chains[0]["locus"] or {}
@@ -424,7 +399,7 @@ def main(argv=None):
                                  if _ok(c["preshear"]) else c["preshear"])}
                    for c in chains],
         "band": {k: v for k, v in band.items() if k not in ("sigma", "low", "high")},
-        "fem": fem, "scaling": _scaling(pres), "particles": particles,
+        "continuum": continuum, "scaling": _scaling(pres), "particles": particles,
         "runs": {"computed": runner.computed, "reused": runner.reused},
         "dem_seconds": dem_seconds, "wall_seconds": time.perf_counter() - start,
         "files": files}
@@ -436,7 +411,7 @@ def main(argv=None):
     print(f"central locus: phi_lin = {central.get('phi_lin', math.nan):.1f} deg, cohesion = "
           f"{central.get('cohesion', math.nan):.0f} Pa; band "
           + (f"{cohesion[0]:.0f}-{cohesion[1]:.0f} Pa" if cohesion else "none")
-          + f"; FEM check {'PASS' if fem['passed'] else 'FAIL'}")
+          + f"; continuum prediction {'HOLDS' if continuum['passed'] else 'FAILS'}")
     for failure in failures:
         print(f"failed: {failure['stage']} ({failure['what']}): {failure['why']}")
     print(f"wall time {results['wall_seconds']:.1f} s; wrote {out}/report.html, report.md, "
@@ -444,7 +419,7 @@ def main(argv=None):
     headline({"status": results["status"], "phi_lin": central.get("phi_lin"),
               "cohesion": central.get("cohesion"), "sigma_c": central.get("sigma_c"),
               "ffc": central.get("ffc"), "cohesion_band": cohesion,
-              "fem_passed": fem["passed"], "failures": [f"{f['stage']}: {f['what']}"
+              "continuum_passed": continuum["passed"], "failures": [f"{f['stage']}: {f['what']}"
                                                          for f in failures],
               "wall_seconds": results["wall_seconds"]})
     return plain(results)       # as written to results.json (an infinite ffc bound as "inf")

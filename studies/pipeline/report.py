@@ -155,7 +155,7 @@ def _outcome(results: dict) -> list[str]:
     lines = ["## Outcome", ""]
     if not results["failures"]:
         lines += ["Every stage ran: all DEM runs finished, every parameter set gave a yield "
-                  "locus, the FEM check ran.", ""]
+                  "locus, the continuum prediction held.", ""]
     else:
         lines += ["The chain ran to the end; these stages left gaps (physical outcomes, "
                   "reported, not errors):", "", "| stage | what | why |", "|---|---|---|"]
@@ -194,21 +194,39 @@ def _envelope(band: dict) -> str:
             f"{_value(band['ffc_range'])}.")
 
 
-def _fem_section(fem: dict) -> list[str]:
-    lines = ["## 4. Continuum check (FEM split box)", ""]
-    if "skipped" in fem:
-        return lines + [f"Not run: {fem['skipped']}. Consistency: **not checked**.", ""]
-    lines += [f"Mohr-Coulomb c = {fem['c']:.0f} Pa, phi = {fem['phi']:.1f} deg, psi = "
-              f"{fem['psi']:.1f} deg from the central locus ({fem['interpretation']}); "
-              f"tolerance: {fem['tolerance']}.", "",
-              "| sigma [Pa] | tau DEM [Pa] | tau locus [Pa] | tau FEM [Pa] | FEM - locus | pass |",
-              "|---|---|---|---|---|---|"]
-    for p in fem["points"]:
-        lines.append(f"| {p['sigma']:.0f} | {p['tau_dem']:.0f} [{p['tau_low']:.0f}, "
-                     f"{p['tau_high']:.0f}] | {p['tau_locus']:.0f} | {p['tau_fem']:.0f} | "
-                     f"{100 * (p['tau_fem'] - p['tau_locus']) / p['tau_locus']:+.1f} % | "
-                     f"{'yes' if p['passed'] else 'no'} |")
-    return lines + ["", f"Consistency: **{'PASS' if fem['passed'] else 'FAIL'}**.", ""]
+def _continuum_section(continuum: dict) -> list[str]:
+    lines = ["## 4. Continuum prediction (FEM biaxial against DEM biaxial boxes)", ""]
+    parameters = continuum["parameters"]
+    if continuum["why_not"] and not continuum["predictions"]:
+        return lines + [f"Not run: {continuum['why_not']}. Prediction: **not made**.", ""]
+
+    def ci(values, digits=0):
+        return "[-]" if values is None else f"[{values[0]:.{digits}f}, {values[1]:.{digits}f}]"
+
+    lines += [f"From the central law's replicated shear test ({parameters['n_units']} "
+              f"{parameters['units']}): c_h = {parameters['c_h']:.0f} {ci(parameters['c_h_ci'])} "
+              f"Pa, phi_h = {parameters['phi_h']:.1f} {ci(parameters['phi_h_ci'], 1)} deg, "
+              f"psi = {parameters['psi']:.1f} {ci(parameters['psi_ci'], 1)} deg at failure; "
+              f"Mohr-Coulomb c = {parameters['c']:.0f} {ci(parameters['c_ci'])} Pa, phi = "
+              f"{parameters['phi']:.1f} deg ({parameters['reading']}). The FEM biaxial "
+              f"predicts the peak sigma_1 of DEM biaxial boxes of the same law that it never "
+              f"saw (docs/cross_scale.md).", "",
+              "| sigma_3 [Pa] | DEM peak sigma_1 [Pa] | FEM prediction [Pa] | FEM - DEM | "
+              "accepted | holds |", "|---|---|---|---|---|---|"]
+    for p in continuum["predictions"]:
+        if "failed" in p:
+            lines.append(f"| {p['sigma_3']:.0f} | no prediction: {p['failed']} | | | | |")
+            continue
+        lines.append(f"| {p['sigma_3']:.0f} | {p['dem']:.0f} {ci(p['dem_ci'])} | "
+                     f"{p['fem']:.0f} {ci(p['fem_ci'])} | "
+                     f"{100 * p['relative_difference']:+.0f} % | "
+                     f"+-{100 * p['tolerance']:.0f} % | {'yes' if p['passed'] else 'no'} |")
+    loose = [p for p in continuum["predictions"] if p.get("tolerance", 0.0) > 0.5]
+    note = (f" {len(loose)} of the predictions accept a difference of more than half the DEM "
+            f"value: too few or too small DEM boxes to tell a good prediction from a bad one "
+            f"there." if loose else "")
+    return lines + ["", f"Prediction: **{'HOLDS' if continuum['passed'] else 'FAILS'}**."
+                    + note, ""]
 
 
 def markdown(results: dict, figures: dict, folder: Path) -> str:
@@ -263,7 +281,7 @@ def markdown(results: dict, figures: dict, folder: Path) -> str:
                   f"{scaling['stiffness_factor']:.3g} to kappa_s = {scaling['kappa_s']:.3g} "
                   f"(physical {scaling['kappa_s_physical']:.3g}); lab-equivalent drive "
                   f"{scaling['lab_velocity_mm_per_min']:.3g} mm/min.", ""]
-    lines += _fem_section(results["fem"])
+    lines += _continuum_section(results["continuum"])
     lines += ["## Figures", ""]
     for caption, name in figures.items():
         lines += [f"### {caption}", ""]

@@ -3,7 +3,7 @@ output folder and the parameter sets that carry the AFM uncertainty (its run sto
 test_runner.py).
 
 A DEM run is chaotic: another CPU or build gives another trajectory, so whether a seed's central
-locus is accepted or its FEM check passes is a sample, not a property of the code. The seed
+locus is accepted or its continuum prediction holds is a sample, not a property of the code. The seed
 tests therefore assert what must hold for every trajectory - the command finishes with status 0,
 writes a complete report, and reports every gap with its reason - and physical bounds on the
 numbers that exist; bit-identical claims are made only for a resume on this machine."""
@@ -85,13 +85,15 @@ def test_quick_pipeline_finishes_with_a_complete_report(seeds, seed):
             assert any(f["stage"] in ("yield locus", "DEM preshear") and f["what"] ==
                        chain["set"]["role"] for f in results["failures"])
             assert chain["error"] in text
-    fem = results["fem"]
-    if "skipped" in fem:
-        assert "fem_check.png" in missing and fem["skipped"] in text
-        assert any(f["stage"] == "FEM check" for f in results["failures"])
+    continuum = results["continuum"]
+    if not continuum["predictions"]:
+        assert "predictions.png" in missing and continuum["why_not"] in text
+        assert any(f["stage"] == "continuum prediction" for f in results["failures"])
     else:
-        assert "fem_check.png" in produced
-        assert f"Consistency: **{'PASS' if fem['passed'] else 'FAIL'}**" in text
+        assert "predictions.png" in produced
+        assert f"Prediction: **{'HOLDS' if continuum['passed'] else 'FAILS'}**" in text
+        assert (not continuum["passed"]) == any(f["stage"] == "continuum prediction"
+                                                for f in results["failures"])
     assert "Quick mode gives up" in text
 
 
@@ -128,9 +130,16 @@ def test_quick_pipeline_numbers_are_physical(seeds, seed):
         t = effect["difference"] / effect["standard_error"]
         from scipy import stats
         assert effect["resolved"] == (abs(t) > stats.t.ppf(0.975, pairs.size - 1))
-    fem = results["fem"]
-    for point in fem["points"]:   # the FEM limit reproduces the locus (Davis, 5 % at ny = 4)
-        assert point["tau_fem"] == pytest.approx(point["tau_locus"], rel=0.05)
+    continuum = results["continuum"]
+    for p in continuum["predictions"]:
+        if "failed" in p:
+            continue
+        # the smooth FEM specimen is the closed form of the fitted c, phi; rough platens add
+        # a few per cent (docs/macro.md "Biaxial test")
+        assert p["fem_smooth"] == pytest.approx(p["closed_form"], rel=1e-6)
+        assert p["fem_smooth"] <= p["fem"] <= 1.3 * p["fem_smooth"]
+        assert p["dem_ci"][0] <= p["dem"] <= p["dem_ci"][1]
+        assert p["dem"] > p["sigma_3_measured"]              # the box carries a deviator
 
 
 def test_no_file_of_an_earlier_run_survives(seeds):
@@ -152,8 +161,13 @@ def test_every_output_file_opens(seeds):
             if "failed" not in chain["preshear"]:
                 done_points = [p for p in chain["points"] if "failed" not in p]
                 assert group["shear_points"].shape == (len(done_points), 2)
-    runs = sorted((out / "runs").glob("*.h5"))
-    assert len(runs) == 3 + sum(len(c["points"]) for c in results["chains"])
+    stored = {kind: len(list((out / "runs").glob(f"{kind}-*.h5")))
+              for kind in ("preshear", "point", "critical_preshear", "curve", "biaxial")}
+    assert stored["preshear"] + stored["point"] == 3 + sum(len(c["points"])
+                                                          for c in results["chains"])
+    # the continuum prediction's runs: four packings, their curves, the boxes
+    assert stored["critical_preshear"] == 4
+    assert stored["biaxial"] in (0, 12) and stored["curve"] % 5 == 0
     for name in results["files"]:
         if name.endswith((".vti", ".vtu")):
             assert pyvista.read(out / name).n_points > 0, name

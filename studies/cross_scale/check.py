@@ -1,0 +1,291 @@
+"""The predictive cross-scale check as two steps any study composes (docs/cross_scale.md):
+:func:`dem_runs` (the periodic replicated shear test and the DEM biaxial boxes of one contact
+law, through a :class:`studies.runner.Runner`) and :func:`evaluate_check` (the continuum
+parameters from them, the FEM predictions, the verdicts, figures and VTK). Used by
+``python -m studies.cross_scale`` and by the pipeline's continuum step."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from macro.biaxial import BiaxialSpecimen, run_biaxial
+from macro.io import write_vtk
+from macro.materials import MohrCoulomb, compression_strength
+from studies.cross_scale.analysis import (curve_dilatancy, mean_interval, moduli,
+                                          parameter_estimates, peak_stress, replicate_interval,
+                                          verdict, window_stress)
+from studies.cross_scale.runs import biaxial_spec
+from studies.pipeline.runs import (FAILURE_WINDOW, critical_preshear_spec, evaluate_replicated,
+                                   replicated_runs)
+
+#: the confining stresses of the DEM boxes, as fractions of sigma_pre (0: unconfined)
+CONFINEMENT = (0.0, 0.2, 0.5, 1.0)
+#: the shear points of the periodic test, as fractions of sigma_pre
+FRACTIONS = (0.2, 0.4, 0.6, 0.8)
+#: the DEM boxes' aspect (height / width), the FEM specimen's too
+ASPECT = 2.0
+
+
+@dataclass(frozen=True)
+class CheckSettings:
+    """Sizes and conditions of one check: the periodic cell's discs, packings and snapshots
+    per packing, its inertial number; the boxes' discs, seeds per confining stress, inertial
+    number, platens ("rough": the particles' law, FEM no slip; "smooth": frictionless,
+    non-adhesive, FEM free slip), fill (None: the periodic cell's critical-state area
+    fraction) and consolidation ("sigma_1": isotropically at the steady-state major principal
+    stress of the shear test's Mohr circle, the consolidation stress of its unconfined yield
+    strength sigma_c, as a uniaxial tester consolidates; "sigma_pre": at the preshear normal
+    stress); the FEM's elements over the specimen height; the first seed; sigma_pre [Pa];
+    ``critical``: settings of the critical-state test (the quick modes' shorter one)."""
+
+    particles: int
+    box_particles: int
+    preparations: int
+    snapshots: int
+    boxes: int
+    fem_ny: int
+    inertial: float = 1e-2
+    box_inertial: float = 1e-3
+    kappa_s: float = 1e3
+    platens: str = "rough"
+    box_fill: float | None = None
+    box_consolidation: str = "sigma_1"
+    seed: int = 1
+    sigma_pre: float = 3e3
+    critical: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "confinement": CONFINEMENT, "fractions": FRACTIONS,
+                "aspect": ASPECT, "failure_window": FAILURE_WINDOW}
+
+
+def consolidation_stress(test, settings: CheckSettings) -> float:
+    """The boxes' isotropic consolidation stress [Pa]: sigma_pre, or the shear test's
+    steady-state sigma_1 (:func:`homogenize.yield_locus.evaluate` of the test; without a
+    locus, sigma_pre + tau_pre: the sigma_1 of the circle through the preshear point centred
+    at sigma_pre, a lower bound of the steady-state circle's when its centre lies at or
+    beyond sigma_pre)."""
+    if settings.box_consolidation == "sigma_pre":
+        return float(test.sigma_pre)
+    locus, _ = evaluate_replicated(test)
+    return float(locus.sigma_1) if locus is not None else float(test.sigma_pre + test.tau_pre)
+
+
+def dem_runs(runner, law: dict, settings: CheckSettings):
+    """The DEM of the check for the contact ``law`` (k1, k2, kc, f0, mu, restitution and
+    optionally phi_f): the periodic replicated test (:class:`studies.pipeline.runs.
+    ReplicatedRuns`) and, if it has a test, the boxes {sigma_3: [results]} (else None)."""
+    specs = [critical_preshear_spec(**law, particles=settings.particles,
+                                    seed=settings.seed + k, inertial=settings.inertial,
+                                    kappa_s=settings.kappa_s, sigma_pre=settings.sigma_pre,
+                                    snapshots=settings.snapshots, **settings.critical)
+             for k in range(settings.preparations)]
+    (runs,) = replicated_runs(runner, [specs], FRACTIONS)
+    if runs.test is None:
+        return runs, None
+    fill = settings.box_fill or runs.packing()["area_fraction"]
+    consolidation = consolidation_stress(runs.test, settings)
+    sigmas = [f * settings.sigma_pre for f in CONFINEMENT]
+    boxes = [biaxial_spec(**law, particles=settings.box_particles, seed=settings.seed + k,
+                          inertial=settings.box_inertial, kappa_s=settings.kappa_s,
+                          consolidation=consolidation, sigma_3=s3, area_fraction=fill,
+                          platen_friction=0.0 if settings.platens == "smooth" else None)
+             for s3 in sigmas for k in range(settings.boxes)]
+    done = runner.map(boxes)
+    b = settings.boxes
+    return runs, {s3: done[i * b:(i + 1) * b] for i, s3 in enumerate(sigmas)}
+
+
+def parameters_of(estimates, boxes, perturb):
+    """The ``parameters`` record: c_h, phi_h, psi, c, phi (central and 95 % interval over the
+    packings), the reading, and E, nu per sigma_3 > 0."""
+    central, units = estimates.central, estimates.per_unit
+    out = {"units": estimates.units, "n_units": int(units["c"].size),
+           "psi_used": central["psi_used"], "reading": central["interpretation"],
+           "perturb_cohesion": perturb}
+    for key in ("c_h", "phi_h", "psi", "c", "phi"):
+        value = central[key]
+        scale = perturb if key == "c" else 1.0
+        out[key] = None if value is None else scale * value
+        out[f"{key}_ci"] = None if value is None else \
+            replicate_interval(scale * value, scale * units[key])
+    out["elastic"] = {f"{s3:g}": moduli([r for r in results if "failed" not in r])
+                      for s3, results in boxes.items() if s3 > 0}
+    return out
+
+
+def elastic_for(parameters, s3):
+    """E, nu of the FEM at sigma_3: the probes at that sigma_3, else at the lowest positive
+    one (an unconfined box's probe reads no continuum)."""
+    table = parameters["elastic"]
+    keys = sorted(table, key=float)
+    key = f"{s3:g}" if f"{s3:g}" in table and table[f"{s3:g}"]["E"] is not None else \
+        next(k for k in keys if table[k]["E"] is not None)
+    return table[key]["E"], table[key]["nu"]
+
+
+def predictions_of(parameters, estimates, boxes, ny, platens, out):
+    """One prediction per sigma_3 (module docstring, step 4) and the FEM runs."""
+    predictions, fem_runs = [], {}
+    c, phi, psi = parameters["c"], parameters["phi"], parameters["psi_used"]
+    perturb = parameters["perturb_cohesion"]
+    for s3, results in boxes.items():
+        good = [r for r in results if "failed" not in r]
+        if len(good) < 2:
+            predictions.append({"test": "biaxial", "sigma_3": s3,
+                                "quantity": "unconfined strength sigma_c" if s3 == 0
+                                else "peak sigma_1",
+                                "failed": f"{len(good)} of {len(results)} DEM boxes ran"})
+            continue
+        dem, dem_ci = mean_interval([peak_stress(r["sigma_1"]) for r in good])
+        window, window_ci = mean_interval([window_stress(r["axial_strain"],
+                                                         r["volumetric_strain"], r["sigma_1"],
+                                                         FAILURE_WINDOW) for r in good])
+        E, nu = elastic_for(parameters, s3)
+        material = MohrCoulomb(c, phi, psi, E, nu)
+        # the FEM at the confinement the DEM boxes had: their side walls' mean stress over
+        # the compression (an "unconfined" box's walls, aiming at 0, touch it at about 2 % of
+        # sigma_pre on average)
+        measured = float(np.mean([np.mean(r["sigma_3"]) for r in good]))
+        fem = run_biaxial(material, measured, BiaxialSpecimen(1.0, ASPECT, ny, platens),
+                          keep_solver=True)
+        coarse = run_biaxial(material, measured, BiaxialSpecimen(1.0, ASPECT, max(2, ny // 2),
+                                                                 platens))
+        smooth = run_biaxial(material, measured, BiaxialSpecimen(1.0, ASPECT, ny, "smooth"))
+        ratio = fem.sigma_1_peak / smooth.sigma_1_peak
+        units = estimates.per_unit
+        closed = material.compression_strength(measured)
+        fem_ci = replicate_interval(fem.sigma_1_peak, ratio * compression_strength(
+            measured, perturb * units["c"], units["phi"]))
+        # the specimen's mesh error, estimated by the change from ny / 2 to ny
+        allowance = abs(fem.sigma_1_peak - coarse.sigma_1_peak)
+        difference, passed, tolerance = verdict(dem, dem_ci, fem.sigma_1_peak, fem_ci,
+                                                allowance)
+        fem_runs[s3] = fem
+        write_vtk(out / f"fem_biaxial_{s3:.0f}.vtu", fem.solver)
+        predictions.append({
+            "test": "biaxial", "sigma_3": s3, "sigma_3_measured": measured,
+            "quantity": "unconfined strength sigma_c" if s3 == 0 else "peak sigma_1",
+            "dem": dem, "dem_ci": dem_ci, "dem_values": [peak_stress(r["sigma_1"]) for r in good],
+            "dem_window": window, "dem_window_ci": window_ci,
+            "fem": fem.sigma_1_peak, "fem_ci": fem_ci, "fem_smooth": smooth.sigma_1_peak,
+            "closed_form": float(closed), "fem_coarse": coarse.sigma_1_peak,
+            "mesh_allowance": allowance, "fem_to_smooth": ratio,
+            "fem_completed": bool(fem.completed and smooth.completed),
+            "E": E, "nu": nu, "relative_difference": difference, "tolerance": tolerance,
+            "passed": bool(passed and fem.completed)})
+    return predictions, fem_runs
+
+
+def plot_predictions(predictions, path):
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    rows = [p for p in predictions if "dem" in p]
+    s3 = np.array([p["sigma_3"] for p in rows])
+    shift_scale = max(float(s3.max()), 1.0) if s3.size else 1.0
+    for key, colour, label, shift in (("dem", "C0", "DEM boxes (mean, 95 %)", -0.01),
+                                      ("fem", "C3", "FEM prediction (95 %)", 0.01)):
+        value = np.array([p[key] for p in rows])
+        ci = [p[f"{key}_ci"] or [p[key], p[key]] for p in rows]
+        err = np.array([[v - lo for v, (lo, _) in zip(value, ci)],
+                        [hi - v for v, (_, hi) in zip(value, ci)]])
+        ax.errorbar(s3 + shift * shift_scale, value, yerr=err, fmt="o", color=colour, capsize=3,
+                    label=label)
+    if rows:
+        ax.plot(s3, [p["closed_form"] for p in rows], "k:", label="closed form (smooth platens)")
+    _save(fig, ax, "confining stress sigma_3 [Pa]", "peak sigma_1 [Pa]", path)
+
+
+def plot_curves(boxes, fem_runs, path):
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for k, (s3, results) in enumerate(boxes.items()):
+        for j, r in enumerate(r for r in results if "failed" not in r):
+            ax.plot(r["axial_strain"], r["sigma_1"], color=f"C{k}", lw=0.7, alpha=0.6,
+                    label=f"DEM, sigma_3 = {s3:.0f} Pa" if j == 0 else None)
+        if s3 in fem_runs:
+            run = fem_runs[s3]
+            ax.plot(run.axial_strain, run.sigma_1, color=f"C{k}", lw=2, ls="--")
+    ax.plot([], [], "k--", lw=2, label="FEM")
+    _save(fig, ax, "axial strain [-]", "sigma_1 [Pa]", path)
+
+
+def _save(fig, ax, xlabel, ylabel, path):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+
+
+def evaluate_check(runs, boxes, settings: CheckSettings, out, *, perturb: float = 1.0) -> dict:
+    """The check's results (docs/cross_scale.md section 4: ``parameters``, ``predictions``,
+    ``passed``, ``why_not``, ``shear_test``, ``biaxial``), writing ``predictions.png``,
+    ``curves.png`` and ``fem_biaxial_<sigma_3>.vtu`` into ``out``. No test, or a locus without
+    a Mohr-Coulomb reading, is a result: no predictions, ``passed`` false and why."""
+    payload = {"settings": settings.to_dict(), "passed": False, "predictions": [],
+               "parameters": None, "why_not": runs.failed}
+    if runs.test is None:
+        return payload
+    locus, rejected = evaluate_replicated(runs.test)
+    test = runs.test
+    shear = test.points
+    psi_values = [curve_dilatancy(runs.curves[t], FAILURE_WINDOW).reshape(point.values.shape)
+                  for t, point in enumerate(shear)]
+    estimates = parameter_estimates([p.sigma for p in shear], [p.values for p in shear],
+                                    psi_values)
+    parameters = parameters_of(estimates, boxes, perturb)
+    payload["parameters"] = parameters
+    payload["shear_test"] = {
+        "sigma_pre": test.sigma_pre, "tau_pre": test.tau_pre, "flags": list(test.flags),
+        "points": [{"sigma": p.sigma, "tau": p.tau, "tau_ci": list(p.tau_interval),
+                    "psi": float(np.mean(v)), "psi_values": v.ravel().tolist()}
+                   for p, v in zip(shear, psi_values)],
+        "locus": None if locus is None else {
+            "phi_lin": locus.phi_lin, "cohesion": locus.cohesion, "sigma_c": locus.sigma_c,
+            "sigma_1": locus.sigma_1, "sigma_2": locus.sigma_2,
+            "sigma_c_ci": list(locus.sigma_c_interval) if locus.sigma_c_interval else None},
+        "locus_rejected": rejected, "area_fraction": runs.packing()["area_fraction"],
+        "box_consolidation_stress": consolidation_stress(test, settings),
+        "dimensionless_groups": runs.good[0]["dimensionless_groups"]}
+    payload["biaxial"] = {f"{s3:g}": [
+        {"failed": r["failed"]} if "failed" in r else
+        {"peak_sigma_1": peak_stress(r["sigma_1"]), "area_fraction": r["area_fraction"],
+         "mean_sigma_3": float(np.mean(r["sigma_3"])),
+         "consolidation_steps": r["consolidation_steps"],
+         "dimensionless_groups": r["dimensionless_groups"]} for r in results]
+        for s3, results in boxes.items()}
+    if parameters["c"] is None:
+        payload["why_not"] = (f"the locus c_h = {parameters['c_h']:.4g} Pa, phi_h = "
+                              f"{parameters['phi_h']:.4g} deg has no Mohr-Coulomb reading")
+        return payload
+    predictions, fem_runs = predictions_of(parameters, estimates, boxes, settings.fem_ny,
+                                           settings.platens, out)
+    payload["predictions"] = predictions
+    payload["passed"] = bool(predictions) and all(p.get("passed", False) for p in predictions)
+    plot_predictions(predictions, out / "predictions.png")
+    plot_curves(boxes, fem_runs, out / "curves.png")
+    payload["why_not"] = None
+    return payload
+
+
+def summary_lines(payload) -> list[str]:
+    """One line per prediction: DEM and FEM with intervals, the difference, holds or fails."""
+    lines = []
+    for p in payload["predictions"]:
+        if "failed" in p:
+            lines.append(f"sigma_3 = {p['sigma_3']:6.0f} Pa: no prediction ({p['failed']})")
+        else:
+            lines.append(f"sigma_3 = {p['sigma_3']:6.0f} Pa: DEM {p['dem']:8.0f} Pa "
+                         f"{_ci(p['dem_ci'])}, FEM {p['fem']:8.0f} Pa {_ci(p['fem_ci'])}, "
+                         f"{100 * p['relative_difference']:+.0f} % (accepted +-"
+                         f"{100 * p['tolerance']:.0f} %), {'holds' if p['passed'] else 'fails'}")
+    return lines
+
+
+def _ci(ci):
+    return "[-]" if ci is None else f"[{ci[0]:.0f}, {ci[1]:.0f}]"
