@@ -13,18 +13,19 @@ state, so they are estimated together): each packing's own locus, psi, c and phi
 (:func:`parameter_estimates`), and about the central estimate the Student-t interval of the
 packings' spread, t_{0.975, P-1} s / sqrt(P) (:func:`replicate_interval`). A percentile
 bootstrap over 2-3 packings would be far too narrow (2 packings: 3 distinct draws; measured
-in the quick study: FEM interval +-8 % against the t interval's +-60 %). E and nu come from the biaxial
-boxes' quasi-static small-strain probes (:func:`homogenize.dilatancy.plane_strain_moduli`),
-mean over the seeds per sigma_3 > 0; an elastic-perfectly plastic model's limit stresses do
-not depend on them.
+in the quick study: FEM interval +-8 % against the t interval's +-60 %). E and nu come from
+the biaxial boxes' quasi-static small-strain probes
+(:func:`homogenize.dilatancy.plane_strain_moduli`), mean over the seeds per sigma_3 > 0; an
+elastic-perfectly plastic model's limit stresses do not depend on them.
 
 **Predictions.** For each confining stress sigma_3 of the DEM boxes the FEM biaxial
-(:func:`macro.biaxial.run_biaxial`, the DEM box's aspect, rough platens as the DEM's) gives
-the peak sigma_1; its interval is the t interval of the packings' closed forms
+(:func:`macro.biaxial.run_biaxial`, the DEM box's aspect and platens) gives the peak
+sigma_1; its interval is the t interval of the packings' closed forms
 sigma_3 K_p + 2 c sqrt(K_p) (the smooth-platen FEM reproduces it, tests/macro) times the
-rough-to-smooth ratio of the FEM at the central parameters. The DEM value is the mean over seeds of each box's peak
-sigma_1 (the record smoothed by a running mean of :data:`PEAK_SMOOTHING` samples, so that one
-noisy sample does not make the peak) with a Student-t 95 % interval. A prediction holds when
+ratio of the FEM to the smooth one at the central parameters. The DEM value is the mean over
+the seeds of each box's peak sigma_1 (the record smoothed by a running mean of
+:data:`PEAK_SMOOTHING` samples, so that one noisy sample does not make the peak) with a
+Student-t 95 % interval. A prediction holds when
 
     |fem - dem| <= sqrt(h_fem^2 + h_dem^2) + a,
 

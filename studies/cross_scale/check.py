@@ -38,7 +38,7 @@ class CheckSettings:
     fraction) and consolidation ("sigma_1": isotropically at the steady-state major principal
     stress of the shear test's Mohr circle, the consolidation stress of its unconfined yield
     strength sigma_c, as a uniaxial tester consolidates; "sigma_pre": at the preshear normal
-    stress); the FEM's elements over the specimen height; the first seed; sigma_pre [Pa];
+    stress); ``confinement``: the boxes' sigma_3 as fractions of sigma_pre; the FEM's elements over the specimen height; the first seed; sigma_pre [Pa];
     ``critical``: settings of the critical-state test (the quick modes' shorter one)."""
 
     particles: int
@@ -53,12 +53,13 @@ class CheckSettings:
     platens: str = "rough"
     box_fill: float | None = None
     box_consolidation: str = "sigma_1"
+    confinement: tuple = CONFINEMENT
     seed: int = 1
     sigma_pre: float = 3e3
     critical: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        return {**asdict(self), "confinement": CONFINEMENT, "fractions": FRACTIONS,
+        return {**asdict(self), "fractions": FRACTIONS,
                 "aspect": ASPECT, "failure_window": FAILURE_WINDOW}
 
 
@@ -88,7 +89,7 @@ def dem_runs(runner, law: dict, settings: CheckSettings):
         return runs, None
     fill = settings.box_fill or runs.packing()["area_fraction"]
     consolidation = consolidation_stress(runs.test, settings)
-    sigmas = [f * settings.sigma_pre for f in CONFINEMENT]
+    sigmas = [f * settings.sigma_pre for f in settings.confinement]
     boxes = [biaxial_spec(**law, particles=settings.box_particles, seed=settings.seed + k,
                           inertial=settings.box_inertial, kappa_s=settings.kappa_s,
                           consolidation=consolidation, sigma_3=s3, area_fraction=fill,
@@ -118,13 +119,16 @@ def parameters_of(estimates, boxes, perturb):
 
 
 def elastic_for(parameters, s3):
-    """E, nu of the FEM at sigma_3: the probes at that sigma_3, else at the lowest positive
-    one (an unconfined box's probe reads no continuum)."""
+    """(E, nu, source) of the FEM at sigma_3: the probes at that sigma_3, else at the lowest
+    positive one with a reading (an unconfined box's probe reads no continuum); without any,
+    E = 1000 max(sigma_3, c) and nu = 0.3, stated as assumed (a limit stress of the
+    elastic-perfectly plastic model does not depend on them)."""
     table = parameters["elastic"]
-    keys = sorted(table, key=float)
-    key = f"{s3:g}" if f"{s3:g}" in table and table[f"{s3:g}"]["E"] is not None else \
-        next(k for k in keys if table[k]["E"] is not None)
-    return table[key]["E"], table[key]["nu"]
+    measured = [k for k in sorted(table, key=float) if table[k]["E"] is not None]
+    key = f"{s3:g}" if f"{s3:g}" in measured else (measured[0] if measured else None)
+    if key is None:
+        return 1e3 * max(s3, parameters["c"], 1.0), 0.3, "assumed (no probe read a continuum)"
+    return table[key]["E"], table[key]["nu"], f"probes at sigma_3 = {key} Pa"
 
 
 def predictions_of(parameters, estimates, boxes, ny, platens, out):
@@ -144,7 +148,7 @@ def predictions_of(parameters, estimates, boxes, ny, platens, out):
         window, window_ci = mean_interval([window_stress(r["axial_strain"],
                                                          r["volumetric_strain"], r["sigma_1"],
                                                          FAILURE_WINDOW) for r in good])
-        E, nu = elastic_for(parameters, s3)
+        E, nu, elastic_source = elastic_for(parameters, s3)
         material = MohrCoulomb(c, phi, psi, E, nu)
         # the FEM at the confinement the DEM boxes had: their side walls' mean stress over
         # the compression (an "unconfined" box's walls, aiming at 0, touch it at about 2 % of
@@ -175,7 +179,8 @@ def predictions_of(parameters, estimates, boxes, ny, platens, out):
             "closed_form": float(closed), "fem_coarse": coarse.sigma_1_peak,
             "mesh_allowance": allowance, "fem_to_smooth": ratio,
             "fem_completed": bool(fem.completed and smooth.completed),
-            "E": E, "nu": nu, "relative_difference": difference, "tolerance": tolerance,
+            "E": E, "nu": nu, "elastic_source": elastic_source,
+            "relative_difference": difference, "tolerance": tolerance,
             "passed": bool(passed and fem.completed)})
     return predictions, fem_runs
 

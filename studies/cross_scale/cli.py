@@ -64,8 +64,9 @@ def options_of(argv):
     arguments.add_argument("--box-particles", type=integer(16, 20000), default=None,
                            help="discs of a biaxial box (default 1000; quick 100)")
     arguments.add_argument("--preparations", type=integer(1, 64), default=None,
-                           help="periodic packings (default and quick 4: the t interval over P - 1 = 3 degrees of "
-                                "freedom; 2 packings give t = 12.7 and a check that cannot fail)")
+                           help="periodic packings (default and quick 4: the t interval over "
+                                "P - 1 = 3 degrees of freedom; 2 packings give t = 12.7 and a "
+                                "check that cannot fail)")
     arguments.add_argument("--snapshots", type=integer(1, 32), default=None,
                            help="snapshots per periodic packing (default 4; quick 2)")
     arguments.add_argument("--boxes", type=integer(2, 64), default=None,

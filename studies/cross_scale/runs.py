@@ -1,21 +1,22 @@
 """The DEM biaxial tests the continuum predicts, as stored runs (:class:`studies.runner.RunSpec`).
 
 ``biaxial_run(spec)``: one biaxial box (:mod:`micro.scenes.biaxial`: smooth servo side walls,
-rough platens) of Luding's law with Coulomb friction, filled at ``area_fraction`` (the
-periodic cell's critical-state area fraction: the packing starts in the state the shear test
-measured) with every effect of the law on, consolidated isotropically at the stress ``consolidation`` (the check's
-choice: the steady-state major principal stress sigma_1 of the shear test, or its sigma_pre)
-until the box is at rest, unloaded isotropically to sigma_3 (0: the side
-walls follow the packing without pushing, an unconfined test) and held still. Both rests run
-under proportional servos: with the box's PI servos a 1,000-disc box unloaded to 600 Pa came
-to no rest in 1.2 million steps in two of four seeds (one held its side walls at 3-18 Pa for
-12,000 contact times, the other's sigma_1 swung +-10 % with a period of 8,000), while the
-proportional servos of the same box settle to 600 Pa on every wall within 5 chunks of 400
-contact times. The compression has the PI servos back (against the lag behind the lateral
-dilation, :mod:`micro.scenes.biaxial`). Then a
-quasi-static **small-strain probe**: the box at rest is read (:func:`wall_reading`, sigma_1,
-sigma_3 and area averaged over the last of the hold), compressed by ``probe_strain`` at the
-test's rate, held still until at rest again and read again; the two readings give the
+rough platens unless ``platen_friction`` = 0) of Luding's law with Coulomb friction, filled at
+``area_fraction`` (the periodic cell's critical-state area fraction: the packing starts in the
+state the shear test measured) with every effect of the law on, consolidated isotropically at
+the stress ``consolidation`` (the check's choice: the steady-state major principal stress
+sigma_1 of the shear test, or its sigma_pre) until the box is at rest, unloaded isotropically
+to sigma_3 (0: the side walls follow the packing without pushing, an unconfined test) and held
+still. Both rests run under proportional servos: with the box's PI servos a 1,000-disc box
+unloaded to 600 Pa came to no rest in 1.2 million steps in two of four seeds (one held its
+side walls at 3-18 Pa for 12,000 contact times, the other's sigma_1 swung +-10 % with a period
+of 8,000), while the proportional servos of the same box settle to 600 Pa on every wall within
+5 chunks of 400 contact times. The compression has the PI servos back (against the lag behind
+the lateral dilation, :mod:`micro.scenes.biaxial`).
+
+Then a quasi-static **small-strain probe**: the box at rest is read (:func:`wall_reading`,
+sigma_1, sigma_3 and area averaged over the last of the hold), compressed by ``probe_strain``
+at the test's rate, held still until at rest again and read again; the two readings give the
 plane-strain moduli (:func:`homogenize.dilatancy.plane_strain_moduli`; a probe at the shear
 rate alone would read the inertia of the starting wall: at I = 1e-3 sigma_1 jumps by a third
 of sigma_3 within 5e-5 strain on 100 discs, then falls). Then the compression to

@@ -103,13 +103,16 @@ MODES = {
                     "200 discs per cell at I = 1e-3, four shear points, five parameter sets; "
                     "the continuum prediction on 400-disc cells and boxes."),
     "quick": Mode("quick", 100, 1e-2, (0.2, 0.4, 0.6, 0.8), 0.2, False, 500,
-                  CheckSettings(particles=100, box_particles=100, preparations=4, snapshots=1,
-                                boxes=3, fem_ny=4, critical=QUICK_CRITICAL),
+                  CheckSettings(particles=64, box_particles=64, preparations=3, snapshots=1,
+                                boxes=3, fem_ny=4, critical=QUICK_CRITICAL,
+                                confinement=(0.0, 0.5, 1.0)),
                   "Quick mode gives up accuracy for time: 100 discs per cell at I = 1e-2 (ten "
                   "times the default rate, at the edge of the quasi-static regime), a shorter "
-                  "failure strain (0.2), no conjugate sets, a continuum prediction from 100-disc "
-                  "cells and boxes (whose sizes bias it: docs/cross_scale.md) on a coarse FEM "
-                  "mesh (ny = 4). Its locus scatters more than the default one; use the default "
+                  "failure strain (0.2), no conjugate sets, a continuum prediction from three "
+                  "64-disc cells and three 64-disc boxes at each of sigma_3 = 0, 0.5, 1 "
+                  "sigma_pre (a chain check: "
+                  "their sizes bias it and its intervals are wide, docs/cross_scale.md) on a "
+                  "coarse FEM mesh (ny = 4). Its locus scatters more than the default one; use the default "
                   "for numbers."),
 }
 

@@ -16,8 +16,13 @@ PREDICTION_KEYS = {"test", "quantity", "dem", "dem_ci", "fem", "fem_ci",
                    "relative_difference", "passed"}
 
 
+#: the pipeline's quick sizes (the CI time): three 64-disc packings, three 64-disc boxes
+SIZES = ["--particles", "64", "--box-particles", "64", "--preparations", "3",
+         "--snapshots", "1", "--boxes", "3"]
+
+
 def run(tmp_path, capsys, *extra):
-    payload = cli.main(["--quick", "--out", str(tmp_path), *extra])
+    payload = cli.main(["--quick", *SIZES, "--out", str(tmp_path), *extra])
     headline = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     saved = json.loads((tmp_path / "results.json").read_text())
     assert headline["passed"] == saved["passed"] == payload["passed"]
@@ -35,7 +40,9 @@ def test_cross_scale_quick_predicts_and_the_perturbed_cohesion_fails(tmp_path, c
     for key in ("c", "phi", "psi", "c_h", "phi_h"):
         lo, hi = parameters[f"{key}_ci"]
         assert lo <= parameters[key] <= hi, key
-    assert parameters["units"] == "packings" and parameters["n_units"] == 4
+    # a 64-disc packing may reach no critical state (a DEM sample): then it is left out
+    assert parameters["units"] in ("packings", "snapshots of one packing")
+    assert 1 <= parameters["n_units"] <= 3
     # Davis' reading: sin(phi) = sin(phi_h) / cos(phi_h - psi) >= sin(phi_h)
     assert parameters["phi"] >= parameters["phi_h"] - 1e-9
     assert 0.0 <= parameters["psi_used"] <= parameters["phi_h"]

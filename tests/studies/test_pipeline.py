@@ -165,9 +165,9 @@ def test_every_output_file_opens(seeds):
               for kind in ("preshear", "point", "critical_preshear", "curve", "biaxial")}
     assert stored["preshear"] + stored["point"] == 3 + sum(len(c["points"])
                                                           for c in results["chains"])
-    # the continuum prediction's runs: four packings, their curves, the boxes
-    assert stored["critical_preshear"] == 4
-    assert stored["biaxial"] in (0, 12) and stored["curve"] % 5 == 0
+    # the continuum prediction's runs: three packings, their curves, the boxes
+    assert stored["critical_preshear"] == 3
+    assert stored["biaxial"] in (0, 9) and stored["curve"] % 5 == 0
     for name in results["files"]:
         if name.endswith((".vti", ".vtu")):
             assert pyvista.read(out / name).n_points > 0, name
