@@ -107,29 +107,42 @@ def measure(scene: Scene, steps: int, threads: int, warmup: int, repeat: int = 1
             "effects": scene.effects.key, "dt": scene.dt, "engine": engine}
 
 
+def lammps_dashpots(scene: Scene) -> tuple[float, float]:
+    """(gamma_n, gamma_t) [1/s] of LAMMPS ``gran/hooke/history`` (F = -gamma m_eff v) that
+    give the restitutions of the scene's normal law and friction at the median pair mass
+    m = median(m_i) / 2: gamma = 2 zeta sqrt(k / m) with k = k1 and k_t."""
+    model = scene.kernel_contact
+    m_typ = float(np.median(scene.particles.mass)) / 2.0
+    return (2 * model.normal.damping_ratio * math.sqrt(model.normal.k1 / m_typ),
+            2 * model.friction.damping_ratio * math.sqrt(model.friction.k_t / m_typ))
+
+
+def lammps_executable() -> str | None:
+    """The LAMMPS binary on the PATH (``lmp`` or ``lmp_serial``); None, with a note on stderr,
+    without one."""
+    exe = shutil.which("lmp") or shutil.which("lmp_serial")
+    if exe is None:
+        print("LAMMPS not found (apt-get install lammps): its runs are skipped", file=sys.stderr)
+    return exe
+
+
 def run_lammps(scene: Scene, steps: int, warmup: int, state=None) -> dict | None:
     """Time LAMMPS ``gran/hooke/history`` (one core, ``bench_lammps.in``) on the packing of
     ``scene`` or, with ``state`` (a :class:`~micro.dem.state.State` of a Lees-Edwards scene), on
     that state: its positions, velocities and spins, its box, and its Lees-Edwards offset as the
     tilt xy of LAMMPS' triclinic box (:func:`micro.dem.lammps.write_lammps_data`). None without
     LAMMPS."""
-    exe = shutil.which("lmp") or shutil.which("lmp_serial")
+    exe = lammps_executable()
     if exe is None:
-        print("LAMMPS not found (apt-get install lammps): skipped", file=sys.stderr)
         return None
     p = scene.particles
     model = scene.kernel_contact
     n = p.count
-    m_typ = float(np.median(p.mass)) / 2.0
     template = open(os.path.join(os.path.dirname(__file__), "dem", "bench_lammps.in")).read()
     with tempfile.TemporaryDirectory() as tmp:
         data = os.path.join(tmp, "packing.data")
         write_lammps_data(data, scene, state, title="micro.bench packing")
-        zeta_n = model.normal.damping_ratio
-        zeta_t = model.friction.damping_ratio
-        # gran/hooke/history damping is mass-normalised: F = m_eff gamma v
-        gamman = 2 * zeta_n * math.sqrt(model.normal.k1 / m_typ)
-        gammat = 2 * zeta_t * math.sqrt(model.friction.k_t / m_typ)
+        gamman, gammat = lammps_dashpots(scene)
         text = template.format(data=data, kn=model.normal.k1, kt=model.friction.k_t,
                                gamman=gamman, gammat=gammat, mu=model.friction.mu_s,
                                skin=scene.skin, rate=scene.lees_edwards.shear_rate,
@@ -188,12 +201,12 @@ def sheared_cohesive_engine(particles: int, seed: int, threads: int = 1) -> Engi
     return cell.engine(threads=threads)
 
 
-def hooke_equivalent(engine: Engine) -> Engine:
+def hooke_equivalent(engine: Engine, shear_rate: float | None = None) -> Engine:
     """An engine on the current state of ``engine`` (positions, velocities, spins, box height,
     Lees-Edwards offset, tangential springs) with the physics LAMMPS ``gran/hooke/history``
     has: the linear spring k1 (no plasticity, no adhesion), Coulomb friction with tangential
-    history, rotation, damping; Lees-Edwards shear at the same rate and fixed volume (no height
-    servo), same time step."""
+    history, rotation, damping; Lees-Edwards shear at the same rate (or ``shear_rate`` [1/s])
+    and fixed volume (no height servo), same time step."""
     from micro.dem.scene import Box, Particles
     s = engine.state
     scene = engine.scene
@@ -204,7 +217,8 @@ def hooke_equivalent(engine: Engine) -> Engine:
     equivalent = Scene(particles, scene.contact, Box((lo_x, lo_y), (lo_x + l_x, lo_y + l_y),
                                                       (True, True)),
                        effects=PRESETS["lammps"], dt=scene.dt,
-                       lees_edwards=LeesEdwards(scene.lees_edwards.shear_rate),
+                       lees_edwards=LeesEdwards(scene.lees_edwards.shear_rate
+                                                if shear_rate is None else shear_rate),
                        name="hooke-equivalent")
     return Engine.from_arrays(equivalent, s.arrays())
 

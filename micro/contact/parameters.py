@@ -21,6 +21,7 @@ from typing import ClassVar, Protocol
 
 import numpy as np
 
+from micro.contact.conventions import Conventions
 from micro.contact.luding import damping_ratio_from_restitution
 from micro.validation import ParameterError, finite, in_range, non_negative, positive
 
@@ -374,12 +375,17 @@ class ContactModel:
     """A contact model composed of a normal law and optional friction and rolling sub-models.
 
     ``friction=None`` / ``rolling=None`` are the null variants: no tangential or rolling history,
-    no work in the kernel.
+    no work in the kernel. ``conventions``: how the dashpots, the Coulomb limit and the lever
+    arm are computed (:class:`micro.contact.conventions.Conventions`; default the toolkit's,
+    ``Conventions.lammps(...)`` / ``.liggghts()`` the peers'). With ``per_unit_mass`` damping
+    the dashpots come from its gamma_n, gamma_t, so the normal law's and the friction's
+    restitutions must be 1.
     """
 
     normal: NormalLaw
     friction: FrictionParameters | None = None
     rolling: RollingParameters | None = None
+    conventions: Conventions = Conventions()
 
     def __post_init__(self):
         from micro.contact.normal import NORMAL_LAWS
@@ -390,6 +396,14 @@ class ContactModel:
             raise ParameterError("friction", self.friction, "a FrictionParameters instance or None")
         if self.rolling is not None and not isinstance(self.rolling, RollingParameters):
             raise ParameterError("rolling", self.rolling, "a RollingParameters instance or None")
+        if not isinstance(self.conventions, Conventions):
+            raise ParameterError("conventions", self.conventions, "a Conventions instance")
+        if self.conventions.damping == "per_unit_mass":
+            for name, sub in (("normal", self.normal), ("friction", self.friction)):
+                if sub is not None and sub.restitution != 1.0:
+                    raise ParameterError(f"{name}.restitution", sub.restitution,
+                                         "1 with per_unit_mass damping (the dashpot is "
+                                         "conventions.gamma_n / gamma_t)")
 
     @property
     def key(self) -> str:
@@ -419,8 +433,16 @@ class ContactModel:
         return max(candidates)
 
     def scaled(self, factor: float) -> "ContactModel":
-        """Every stiffness times ``factor`` (phi_f divided by it); see LudingParameters.scaled."""
+        """Every stiffness times ``factor`` (phi_f divided by it); see LudingParameters.scaled.
+        Dashpots per unit mass scale with sqrt(factor), so every damping ratio is kept."""
+        conventions = self.conventions
+        if conventions.damping == "per_unit_mass":
+            # g m_eff = 2 zeta sqrt(m_eff k): the same damping ratio at k * factor
+            root = math.sqrt(positive("factor", factor))
+            conventions = dataclasses.replace(conventions, gamma_n=conventions.gamma_n * root,
+                                              gamma_t=conventions.gamma_t * root)
         return ContactModel(
             normal=self.normal.scaled(factor),
             friction=None if self.friction is None else self.friction.scaled(factor),
-            rolling=None if self.rolling is None else self.rolling.scaled(factor))
+            rolling=None if self.rolling is None else self.rolling.scaled(factor),
+            conventions=conventions)

@@ -8,8 +8,10 @@ slot        models (id)                                      parameters (law vec
 normal      luding (1), hooke (2): :data:`micro.contact.     the law's four entries
             normal.NORMAL_LAWS`; ``history`` when it stores
             delta_max (Luding with plasticity on)
-damping     none (0), viscoelastic (1): gamma_n = 2 zeta     zeta_n
-            sqrt(m_eff k_branch) on d(delta)/dt
+damping     none (0), viscoelastic (1): gamma_n = 2 zeta     zeta_n (g_n per unit mass)
+            sqrt(m_eff k_branch) on d(delta)/dt; k1_based
+            (2), per_unit_mass (3): the conventions of
+            :mod:`micro.contact.conventions`
 adhesion    none (0), constant (1): -f0 while in contact     f0
 tangential  none (0), coulomb (1): Cundall-Strack spring     k_t, mu_s, mu_d, zeta_t
             with Coulomb limit on the law's f_coulomb
@@ -34,7 +36,7 @@ from dataclasses import dataclass
 from micro.contact.normal import MODEL_ID, NORMAL_LAWS
 from micro.contact.parameters import ContactModel
 
-DAMPING_MODELS = ("none", "viscoelastic")
+DAMPING_MODELS = ("none", "viscoelastic", "k1_based", "per_unit_mass")
 ADHESION_MODELS = ("none", "constant")
 TANGENTIAL_MODELS = ("none", "coulomb")
 ROLLING_MODELS = ("none", "spring")
@@ -57,9 +59,12 @@ class Slots:
         """The slots of ``contact`` as the kernel sees it (effects applied); ``plasticity``: the
         scene's plasticity switch (a law with history stores delta_max only while it is on)."""
         normal = contact.normal
+        conventions = contact.conventions
+        damped = (conventions.gamma_n if conventions.damping == "per_unit_mass"
+                  else normal.damping_ratio) > 0.0
         return cls(normal=MODEL_ID[normal.model],
                    history=bool(plasticity and normal.has_history),
-                   damping=int(normal.damping_ratio > 0.0),
+                   damping=1 + conventions.damping_code if damped else 0,
                    adhesion=int(normal.f0 > 0.0),
                    tangential=int(contact.friction is not None),
                    rolling=int(contact.rolling is not None))

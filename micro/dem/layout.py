@@ -24,14 +24,17 @@ class Law(IntEnum):
     NORMAL_2 = 2  #: third (Luding: kc [N/m])
     NORMAL_3 = 3  #: fourth (Luding: phi_f [-], 0 for the constant-k2 model)
     F0 = 4        #: constant adhesion force of the adhesion slot [N]
-    ZETA_N = 5    #: normal damping ratio of the damping slot [-]
+    ZETA_N = 5    #: normal dashpot of the damping slot: zeta_n [-], or g_n [1/s] per unit mass
     K_T = 6       #: tangential spring stiffness [N/m]
     MU_S = 7      #: static friction coefficient [-]
     MU_D = 8      #: dynamic friction coefficient [-]
-    ZETA_T = 9    #: tangential damping ratio [-]
+    ZETA_T = 9    #: tangential dashpot: zeta_t [-], or g_t [1/s] per unit mass
     K_R = 10      #: rolling spring stiffness [N/m]
     MU_R = 11     #: rolling friction coefficient [-]
     ZETA_R = 12   #: rolling damping ratio [-]
+    DAMPING = 13  #: damping convention code (:mod:`micro.contact.conventions`) [-]
+    FRICTION_LIMIT = 14  #: 0: mu (f_hys + kc delta), 1: mu |f_n| [-]
+    LEVER_ARM = 15  #: lever arm a_i = r_i - LEVER_ARM delta: 0.5 (contact point) or 0 [-]
 
 
 #: length of the law vector

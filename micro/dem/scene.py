@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from micro.contact import groups
+from micro.contact.conventions import Conventions
 from micro.contact.normal import normal_law
 from micro.contact.parameters import ContactModel, FrictionParameters, RollingParameters
 from micro.contact.slots import Slots
@@ -583,7 +584,9 @@ def kernel_contact_model(contact: ContactModel, effects: Effects) -> ContactMode
     if effects.rolling and contact.rolling is not None:
         rolling = dataclasses.replace(
             contact.rolling, restitution=contact.rolling.restitution if effects.damping else 1.0)
-    return ContactModel(normal, friction, rolling)
+    conventions = (contact.conventions if effects.damping
+                   else contact.conventions.without_damping())
+    return ContactModel(normal, friction, rolling, conventions)
 
 
 def contact_from_dict(data: dict) -> ContactModel:
@@ -593,25 +596,33 @@ def contact_from_dict(data: dict) -> ContactModel:
     return ContactModel(
         normal_law(normal.pop("model", "luding"))(**normal),
         None if data["friction"] is None else FrictionParameters(**data["friction"]),
-        None if data["rolling"] is None else RollingParameters(**data["rolling"]))
+        None if data["rolling"] is None else RollingParameters(**data["rolling"]),
+        Conventions(**data.get("conventions", {})))   # a file before conventions: defaults
 
 
 def law_vector(kernel_contact: ContactModel) -> np.ndarray:
     """Kernel parameters of a contact model as the kernel sees it: the normal law's four
     (Luding: k1, k2, kc, phi_f, phi_f = 0 for constant k2), f0, zeta_n, k_t, mu_s, mu_d, zeta_t,
-    k_r, mu_r, zeta_r (SI; zeros for absent sub-models), indexed by
-    :class:`micro.dem.layout.Law`."""
+    k_r, mu_r, zeta_r (SI; zeros for absent sub-models) and the conventions' codes
+    (:mod:`micro.contact.conventions`; with ``per_unit_mass`` damping the ZETA_N and ZETA_T
+    entries hold g_n and g_t [1/s]), indexed by :class:`micro.dem.layout.Law`."""
     c = kernel_contact
     n = c.normal
+    conventions = c.conventions
+    per_mass = conventions.damping == "per_unit_mass"
     out = np.zeros(LAW_SIZE)
     out[[Law.NORMAL_0, Law.NORMAL_1, Law.NORMAL_2, Law.NORMAL_3]] = n.kernel_parameters()
-    out[[Law.F0, Law.ZETA_N]] = (n.f0, n.damping_ratio)
+    out[[Law.F0, Law.ZETA_N]] = (n.f0, conventions.gamma_n if per_mass else n.damping_ratio)
     if c.friction is not None:
         out[[Law.K_T, Law.MU_S, Law.MU_D, Law.ZETA_T]] = (
-            c.friction.k_t, c.friction.mu_s, c.friction.mu_d, c.friction.damping_ratio)
+            c.friction.k_t, c.friction.mu_s, c.friction.mu_d,
+            conventions.gamma_t if per_mass else c.friction.damping_ratio)
     if c.rolling is not None:
         out[[Law.K_R, Law.MU_R, Law.ZETA_R]] = (c.rolling.k_r, c.rolling.mu_r,
                                                 c.rolling.damping_ratio)
+    out[[Law.DAMPING, Law.FRICTION_LIMIT, Law.LEVER_ARM]] = (
+        conventions.damping_code, conventions.friction_limit_code,
+        conventions.lever_arm_fraction)
     return out
 
 
@@ -831,7 +842,7 @@ class Scene:
             friction = FrictionParameters(mu_s=0.0, k_t=particles.friction.k_t)
         if theirs.rolling and rolling is None:
             rolling = RollingParameters(mu_r=0.0, k_r=particles.rolling.k_r)
-        law = ContactModel(law.normal, friction, rolling)
+        law = ContactModel(law.normal, friction, rolling, law.conventions)
         rotation = self.effects.rotation
         if law.stiffest(2, rotation) > 2.0 * particles.stiffest(2, rotation):
             raise ParameterError(name, wall.contact,

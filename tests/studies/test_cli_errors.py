@@ -27,7 +27,7 @@ COMMANDS = {
     "studies.cross_scale": True,
     "studies.effect_cost": True, "studies.fields": True, "studies.macro_check": True,
     "studies.shear_band": True, "studies.shear_porosity": True, "studies.yield_locus": True,
-    "micro.bench": False, "micro.afm.bench": False, "micro.afm.sample": False,
+    "micro.bench": False, "micro.peer_physics": False, "micro.afm.bench": False, "micro.afm.sample": False,
     "macro.verify": True,
 }
 PARAMETERS = ["--c", "10", "--phi", "30", "--sigma", "50"]   # macro_check's parameter mode
@@ -148,6 +148,12 @@ CASES = [
      ["argument --effects: 'gravity,typo' is not allowed", "unknown: typo"]),
     ("micro.bench", ["--threads", "0"], ["argument --threads: 0 is not allowed"]),
     ("micro.bench", ["--phi", "0.99"], ["argument --phi: 0.99 is not allowed", "(0, 0.95]"]),
+    # micro.peer_physics
+    ("micro.peer_physics", ["--discard", "1", "--strain", "0.5"],
+     ["argument --discard: 1 is not allowed: must be < --strain 0.5"]),
+    ("micro.peer_physics", ["--inertial-number", "0.5"],
+     ["argument --inertial-number: 0.5 is not allowed", "(0, 0.1]"]),
+    ("micro.peer_physics", ["--samples", "5"], ["argument --samples: 5 is not allowed"]),
     # micro.afm.bench
     ("micro.afm.bench", ["--replicates", "0"],
      ["argument --replicates: 0 is not allowed", "an integer in [1, 100000]"]),

@@ -119,6 +119,7 @@ def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_
     plastic = dmax is not None
     friction = xi is not None
     rolling = xir is not None
+    lever = law[Law.LEVER_ARM]     # lever arms a = r - lever delta (conventions)
     for p in range(p0, p1):
         i = np.uint64(pair_i[p])   # unsigned: no negative-index wraparound check
         j = np.uint64(pair_j[p])
@@ -148,8 +149,8 @@ def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_
         delta = cut - dist
         rvx = velocity[i, 0] - velocity[j, 0] - k * box[7]
         rvy = velocity[i, 1] - velocity[j, 1]
-        ai = radius[i] - 0.5 * delta
-        aj = radius[j] - 0.5 * delta
+        ai = radius[i] - lever * delta
+        aj = radius[j] - lever * delta
         a12 = 2.0 * radius[i] * radius[j] / cut
         m_eff = mass[i] * mass[j] / (mobility[j] * mass[i] + mobility[i] * mass[j])
         vrx = 0.0
@@ -243,7 +244,7 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
             continue
         rvx = velocity[i, 0] - wall_velocity[w, 0]
         rvy = velocity[i, 1] - wall_velocity[w, 1]
-        ai = radius[i] - 0.5 * delta
+        ai = radius[i] - wall_law[w, Law.LEVER_ARM] * delta
         a12 = 2.0 * radius[i]
         vrx = 0.0
         vry = 0.0

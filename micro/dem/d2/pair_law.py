@@ -2,8 +2,9 @@
 
 Evaluation order (fixed), one slot after the other (:mod:`micro.contact.slots`): geometry ->
 normal law (elastic part, :func:`micro.contact.normal.normal_elastic`) -> adhesion (-f0) ->
-damping (dashpot from the branch stiffness) -> tangential spring with Coulomb limit -> rolling
-spring. The caller supplies the contact normal n (from j to i), the overlap delta [m], the
+damping (the dashpot of the damping convention, :func:`micro.contact.conventions.dashpot`;
+by default from the branch stiffness) -> tangential spring with Coulomb limit (on the base of
+the friction-limit convention) -> rolling spring. The caller supplies the contact normal n (from j to i), the overlap delta [m], the
 relative velocity of the contact points v_rel = v_i^c - v_j^c [m/s] (translation and rotation)
 and the relative rolling velocity v_r = -a12/2 (omega_i - omega_j) t [m/s] with t = (-n_y, n_x).
 
@@ -20,7 +21,8 @@ Tangential (Cundall-Strack, :mod:`micro.contact.friction`)::
     xi <- xi - (xi . n) n + v_t dt,     f_t* = -k_t xi - gamma_t v_t,
     |f_t*| <= mu_s f_c: stick; else f_t = mu_d f_c f_t*/|f_t*| and xi = -(f_t + gamma_t v_t) / k_t,
 
-with the normal law's Coulomb force f_c (f_hys + kc delta for Luding's law).
+with the normal law's Coulomb force f_c (f_hys + kc delta for Luding's law; |f_n| with the
+``total_normal`` friction limit).
 Rolling: the same on xi_r with k_r, gamma_r, mu_r; the torque on i is -a12/2 (n x f_r).
 """
 
@@ -28,6 +30,7 @@ from __future__ import annotations
 
 import numba
 
+from micro.contact.conventions import dashpot, friction_base
 from micro.contact.friction import coulomb_limit, sliding_scale, spring_after_slip
 from micro.contact.luding import dashpot_coefficient
 from micro.contact.normal import normal_elastic
@@ -45,9 +48,11 @@ def contact_law(delta, nx, ny, rvx, rvy, vrx, vry, a12, m_eff, dmax, xix, xiy, x
         normal, delta, dmax, law[Law.NORMAL_0], law[Law.NORMAL_1], law[Law.NORMAL_2],
         law[Law.NORMAL_3], a12, history)
     f_n = f_hys - law[Law.F0]
+    damping = law[Law.DAMPING]
     if law[Law.ZETA_N] > 0.0:
         delta_rate = -(rvx * nx + rvy * ny)
-        f_n += dashpot_coefficient(law[Law.ZETA_N], m_eff, k_branch) * delta_rate
+        f_n += dashpot(damping, law[Law.ZETA_N], m_eff, k_branch, law[Law.NORMAL_0]) * delta_rate
+    base = friction_base(law[Law.FRICTION_LIMIT], f_coulomb, f_n)
     ftx = 0.0
     fty = 0.0
     if friction:
@@ -61,13 +66,13 @@ def contact_law(delta, nx, ny, rvx, rvy, vrx, vry, a12, m_eff, dmax, xix, xiy, x
         vty = rvy - vn * ny
         xix += vtx * dt
         xiy += vty * dt
-        gamma_t = (dashpot_coefficient(law[Law.ZETA_T], m_eff, k_t) if law[Law.ZETA_T] > 0.0
-                   else 0.0)
+        gamma_t = (dashpot(damping, law[Law.ZETA_T], m_eff, k_t, law[Law.NORMAL_0])
+                   if law[Law.ZETA_T] > 0.0 else 0.0)
         ftx = -k_t * xix - gamma_t * vtx
         fty = -k_t * xiy - gamma_t * vty
         scale, sliding = sliding_scale(ftx * ftx + fty * fty,
-                                       coulomb_limit(law[Law.MU_S], f_coulomb),
-                                       coulomb_limit(law[Law.MU_D], f_coulomb))
+                                       coulomb_limit(law[Law.MU_S], base),
+                                       coulomb_limit(law[Law.MU_D], base))
         if sliding:
             ftx *= scale
             fty *= scale
@@ -86,7 +91,7 @@ def contact_law(delta, nx, ny, rvx, rvy, vrx, vry, a12, m_eff, dmax, xix, xiy, x
                    else 0.0)
         frx = -k_r * xrx - gamma_r * vrx
         fry = -k_r * xry - gamma_r * vry
-        limit = coulomb_limit(law[Law.MU_R], f_coulomb)
+        limit = coulomb_limit(law[Law.MU_R], base)
         scale, sliding = sliding_scale(frx * frx + fry * fry, limit, limit)
         if sliding:
             frx *= scale
