@@ -103,7 +103,8 @@ class Engine:
                 s.displacement, s.pair_i, s.pair_j, s.delta_max, s.spring, s.rolling_spring,
                 s.wall_w, s.wall_i, s.wall_delta_max, s.wall_spring, s.wall_rolling_spring,
                 s.wall_normal, s.wall_offset, s.wall_velocity, s.wall_servo, s.wall_force,
-                s.wall_obs, s.wall_disp, s.law, s.wall_law, s.box, s.height_servo, s.scalars,
+                s.wall_obs, s.wall_disp, s.law, s.wall_law, s.ptype, s.box, s.height_servo,
+                s.scalars,
                 s.counters, s.gravity,
                 self._fbuf, self._tbuf, self._obuf, self.observables, self.record,
                 self.wall_record)
@@ -133,12 +134,13 @@ class Engine:
         """The current contacts of ``particle``: partner, overlap [m], branch (from the stored
         history), hysteretic force [N] (the scene's normal law, :mod:`micro.contact.normal`)."""
         s = self.state
-        law = s.law
         slots = self.scene.slots
-        normal = law[[Law.NORMAL_0, Law.NORMAL_1, Law.NORMAL_2, Law.NORMAL_3]]
+        types = self.scene.type_count
         out = []
         for p in np.flatnonzero((s.pair_i == particle) | (s.pair_j == particle)):
             i, j = int(s.pair_i[p]), int(s.pair_j[p])
+            row = 0 if s.ptype is None else int(s.ptype[i] * types + s.ptype[j])
+            normal = s.law[row, [Law.NORMAL_0, Law.NORMAL_1, Law.NORMAL_2, Law.NORMAL_3]]
             dx, dy, _ = minimum_image(s.position[i, 0], s.position[i, 1], s.position[j, 0],
                                       s.position[j, 1], s.box)
             delta = s.radius[i] + s.radius[j] - math.hypot(dx, dy)

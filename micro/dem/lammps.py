@@ -61,7 +61,9 @@ DENSITY_CONVENTIONS = ("disc", "sphere")
 class LammpsData:
     """A data file read into SI: the particles (positions, radii, velocities, spins, density,
     thickness), the periodic box, the Lees-Edwards offset (the tilt xy) [m], and the atom ids
-    and types in the order of the particles (sorted by id)."""
+    and types in the order of the particles (sorted by id). The particles carry no types (a
+    scene needs one contact law per type): ``dataclasses.replace(data.particles,
+    types=data.types - 1)`` with ``Scene(..., type_contacts=...)`` gives each its law."""
 
     particles: Particles
     box: Box
@@ -241,8 +243,9 @@ def write_lammps_data(path, scene: Scene, state=None, *, units: str = "si",
     it: current positions, velocities, spins, box height and Lees-Edwards offset) as a LAMMPS
     data file, density column = mass per area rho_i L_z of each disc (the ``disc``
     convention: in LAMMPS use ``set type 1 density/disc <that value>`` after ``read_data``
-    for one density; with several, ``set atom <id> density/disc``), atom type 1, ids
-    1..n. Particle groups do not travel (a data file has no section for them)."""
+    for one density; with several, ``set atom <id> density/disc``), atom type t + 1 for the
+    particle type t (``Particles.types``; 1 without types), ids 1..n. Particle groups and the
+    contact laws do not travel (a data file has no section for them)."""
     length, mass, time = _units(units)
     if not all(scene.box.periodic):
         raise ParameterError("scene", scene, "a doubly periodic scene (walls have no data-file "
@@ -254,13 +257,15 @@ def write_lammps_data(path, scene: Scene, state=None, *, units: str = "si",
     lo, size = box[:2] / length, box[2:] / length
     tilt = _tilt(offset, box[2]) / length
     half = 0.5 * p.thickness / length
-    lines = [title, "", f"{p.count} atoms", "1 atom types", "",
+    types = np.zeros(p.count, dtype=np.int64) if p.types is None else p.types
+    lines = [title, "", f"{p.count} atoms", f"{p.type_count} atom types", "",
              f"{lo[0]:.17g} {lo[0] + size[0]:.17g} xlo xhi",
              f"{lo[1]:.17g} {lo[1] + size[1]:.17g} ylo yhi",
              f"{-half:.17g} {half:.17g} zlo zhi",
              f"{tilt:.17g} 0 0 xy xz yz", "", "Atoms # sphere", ""]
     for k in range(p.count):
-        lines.append(f"{k + 1} 1 {2 * p.radius[k] / length:.17g} {float(area_density[k]):.17g} "
+        lines.append(f"{k + 1} {types[k] + 1} {2 * p.radius[k] / length:.17g} "
+                     f"{float(area_density[k]):.17g} "
                      f"{position[k, 0] / length:.17g} {position[k, 1] / length:.17g} 0")
     lines += ["", "Velocities", ""]
     for k in range(p.count):
@@ -289,8 +294,11 @@ def write_lammps_dump(path, engine, *, units: str = "si", append: bool = True) -
         lines += [f"ITEM: BOX BOUNDS {periodic}", f"{lo[0]:.17g} {lo[0] + size[0]:.17g}",
                   f"{lo[1]:.17g} {lo[1] + size[1]:.17g}", f"{-half:.17g} {half:.17g}"]
     lines.append("ITEM: ATOMS id type x y vx vy omegaz radius")
+    types = engine.scene.particles.types
     for k in range(s.count):
-        lines.append(f"{k + 1} 1 {position[k, 0] / length:.17g} {position[k, 1] / length:.17g} "
+        kind = 1 if types is None else int(types[k]) + 1
+        lines.append(f"{k + 1} {kind} {position[k, 0] / length:.17g} "
+                     f"{position[k, 1] / length:.17g} "
                      f"{velocity[k, 0] * time / length:.17g} "
                      f"{velocity[k, 1] * time / length:.17g} {omega[k] * time:.17g} "
                      f"{s.radius[k] / length:.17g}")

@@ -15,7 +15,8 @@ from enum import IntEnum
 
 
 class Law(IntEnum):
-    """``State.law`` (:meth:`micro.dem.scene.Scene.law_vector`), SI; a switched-off sub-model
+    """A row of ``State.law`` (the law of one type pair, :meth:`micro.dem.scene.Scene.law_table`;
+    :meth:`~micro.dem.scene.Scene.law_vector` for type 0), SI; a switched-off sub-model
     has zeros. The first four entries are the normal law's own parameters, in the order of its
     ``kernel_parameters()`` (:mod:`micro.contact.normal`; Luding: k1, k2, kc, phi_f; Hooke: k)."""
 

@@ -31,6 +31,7 @@ from micro.contact.normal import normal_law
 from micro.contact.parameters import ContactModel, FrictionParameters, RollingParameters
 from micro.contact.slots import Slots
 from micro.contact.timestep import DEFAULT_STEPS_PER_CONTACT, check_time_step, critical_time_step
+from micro.dem import mixing
 from micro.dem.layout import LAW_SIZE, Law
 from micro.validation import (ParameterError, finite, finite_array, in_range, non_negative,
                               positive)
@@ -188,7 +189,9 @@ class Particles:
     length n, kept read-only; e.g. tracer discs of another material, or a LAMMPS data file with
     several densities). ``thickness=None`` takes the mean diameter. Mass m_i = rho_i pi r_i^2
     L_z [kg]; moment of inertia I_i = m_i r_i^2 / 2 [kg m^2] (solid disc). Velocities [m/s]
-    and angular velocities [rad/s] default to zero.
+    and angular velocities [rad/s] default to zero. ``types``: one integer type >= 0 per disc
+    (kept read-only), which picks its contact law (:class:`Scene`, ``type_contacts``); None
+    (default): every disc is of type 0.
     """
 
     position: np.ndarray
@@ -197,6 +200,7 @@ class Particles:
     thickness: float | None = None
     velocity: np.ndarray | None = None
     angular_velocity: np.ndarray | None = None
+    types: np.ndarray | None = None
 
     def __post_init__(self):
         pos = finite_array("position", self.position, ndim=2, min_length=1)
@@ -230,6 +234,22 @@ class Particles:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "density", density)
         object.__setattr__(self, "thickness", thickness)
+        if self.types is not None:
+            types = np.asarray(self.types)
+            if types.shape != (pos.shape[0],) or not np.issubdtype(types.dtype, np.integer):
+                raise ParameterError("types", f"array of shape {types.shape} ({types.dtype})",
+                                     f"an integer array of length n = {pos.shape[0]} or None")
+            if (types < 0).any():
+                index = int(np.flatnonzero(types < 0)[0])
+                raise ParameterError(f"types[{index}]", int(types[index]), ">= 0")
+            types = np.array(types, dtype=np.int64)
+            types.setflags(write=False)
+            object.__setattr__(self, "types", types)
+
+    @property
+    def type_count(self) -> int:
+        """1 + the largest type (1 without types)."""
+        return 1 if self.types is None else int(self.types.max()) + 1
 
     @property
     def count(self) -> int:
@@ -671,6 +691,12 @@ class Scene:
     groups : tuple of ParticleGroup
         Frozen and driven particles (:class:`ParticleGroup`); unique names, each particle in
         at most one group. Default: none (every particle free).
+    type_contacts : tuple of ContactModel
+        The contact laws of particle types 1, 2, ... (``particles.types``); ``contact`` is
+        type 0's. Each has the normal law model, the friction and rolling sub-models (present
+        or not) and the conventions of ``contact``; the law between two types is mixed by
+        the geometric mean of their parameters (:mod:`micro.dem.mixing`). Default: none (one
+        law for all particles).
     """
 
     particles: Particles
@@ -687,6 +713,7 @@ class Scene:
     explode_fraction: float = 0.2
     name: str = "scene"
     groups: tuple = ()
+    type_contacts: tuple = ()
 
     def __post_init__(self):
         if not isinstance(self.particles, Particles):
@@ -706,7 +733,7 @@ class Scene:
                                  "False unless contact.rolling (RollingParameters) is given")
         # not a field (to_dict, replace and eq see none); a replaced Scene rebuilds it
         object.__setattr__(self, "_kernel_contact", kernel_contact_model(self.contact, eff))
-        object.__setattr__(self, "_slots", Slots.of(self._kernel_contact, eff.plasticity))
+        self._check_types()
         walls = tuple(self.walls)
         for index, wall in enumerate(walls):
             if not isinstance(wall, Wall):
@@ -757,7 +784,7 @@ class Scene:
         if self.dt is None:
             object.__setattr__(self, "dt", limit)
         else:
-            check_time_step(self.dt, self.kernel_contact, self.min_effective_mass,
+            check_time_step(self.dt, self.timestep_contact, self.min_effective_mass,
                             steps_per_contact=self.steps_per_contact,
                             rotation=eff.rotation, force=self.force_dt)
             object.__setattr__(self, "dt", float(self.dt))
@@ -810,6 +837,55 @@ class Scene:
             out[list(group.indices)] = 0.0
         return out
 
+    def _check_types(self) -> None:
+        """Validate ``type_contacts`` against ``contact`` and ``particles.types``; build the
+        types' kernel laws and the slots (adhesion and damping on when any type has them)."""
+        contact = self.contact
+        laws = tuple(self.type_contacts)
+        for k, law in enumerate(laws):
+            name = f"type_contacts[{k}]"
+            if not isinstance(law, ContactModel):
+                raise ParameterError(name, law, "a ContactModel instance")
+            if type(law.normal) is not type(contact.normal):
+                raise ParameterError(name, law, f"the normal law of contact "
+                                     f"({contact.normal.model}): one normal law for all types")
+            if ((law.friction is None) != (contact.friction is None)
+                    or (law.rolling is None) != (contact.rolling is None)):
+                raise ParameterError(name, law, "friction and rolling sub-models where "
+                                     "contact has them, and none where it has none")
+            if law.conventions != contact.conventions:
+                raise ParameterError(f"{name}.conventions", law.conventions,
+                                     f"the conventions of contact ({contact.conventions})")
+        object.__setattr__(self, "type_contacts", laws)
+        kernel = (self._kernel_contact,) + tuple(
+            kernel_contact_model(law, self.effects) for law in laws)
+        object.__setattr__(self, "_type_kernel_contacts", kernel)
+        if self.particles.type_count > len(kernel):
+            raise ParameterError("particles.types", self.particles.type_count - 1,
+                                 f"<= {len(kernel) - 1}: one law per type (contact and "
+                                 f"{len(laws)} type_contacts)")
+        slots = [Slots.of(law, self.effects.plasticity) for law in kernel]
+        object.__setattr__(self, "_slots", dataclasses.replace(
+            slots[0], damping=max(s.damping for s in slots),
+            adhesion=max(s.adhesion for s in slots)))
+
+    @property
+    def type_count(self) -> int:
+        """The number of contact laws by type, 1 + len(type_contacts)."""
+        return 1 + len(self.type_contacts)
+
+    def law_table(self) -> np.ndarray:
+        """(T * T, LAW_SIZE), T = :attr:`type_count`: row a T + b is the law vector between
+        types a and b (:func:`micro.dem.mixing.law_table`); one row for one type."""
+        return mixing.law_table([law_vector(law) for law in self._type_kernel_contacts])
+
+    @property
+    def timestep_contact(self) -> ContactModel:
+        """The types' kernel law with the stiffest active branch: the time-step rule's (a
+        mixed law is never stiffer, :mod:`micro.dem.mixing`)."""
+        rotation = self.effects.rotation
+        return max(self._type_kernel_contacts, key=lambda law: law.stiffest(2, rotation))
+
     def _wall_kernel_contact(self, index: int, wall: Wall) -> ContactModel:
         """The wall law of ``wall`` as the kernel sees it: the effects applied, composed in
         the particles' slots (a missing friction or rolling sub-model becomes a frictionless
@@ -851,10 +927,15 @@ class Scene:
         return law
 
     def wall_law_vectors(self) -> np.ndarray:
-        """(W, LAW_SIZE): each wall's law vector (:meth:`law_vector` of its wall law)."""
-        out = np.zeros((len(self.walls), LAW_SIZE))
-        for k, law in enumerate(self._wall_contacts):
-            out[k] = law_vector(law)
+        """(W T, LAW_SIZE), T = :attr:`type_count`: row w T + t is the law between wall w and
+        a particle of type t (:meth:`law_vector` of the wall's own law, or of type t's law
+        for a wall without one); (W, LAW_SIZE) for one type."""
+        types = self.type_count
+        out = np.zeros((len(self.walls) * types, LAW_SIZE))
+        for k, (wall, law) in enumerate(zip(self.walls, self._wall_contacts)):
+            for t in range(types):
+                own = wall.contact is not None or t == 0
+                out[k * types + t] = law_vector(law if own else self._type_kernel_contacts[t])
         return out
 
     def _check_coincident(self) -> None:
@@ -895,12 +976,12 @@ class Scene:
     def collision_time(self) -> float:
         """t_c = pi sqrt(m_eff / k_max) [s] of the lightest pair and the stiffest active branch
         (:func:`contact_time`): the time unit of the servos and of the time-step rule."""
-        return contact_time(self.particles, self.kernel_contact, self.effects.rotation)
+        return contact_time(self.particles, self.timestep_contact, self.effects.rotation)
 
     @property
     def critical_time_step(self) -> float:
         """t_c / N_c over the stiffest active branch and the lightest pair [s]."""
-        return critical_time_step(self.kernel_contact, self.min_effective_mass,
+        return critical_time_step(self.timestep_contact, self.min_effective_mass,
                                   steps_per_contact=self.steps_per_contact,
                                   rotation=self.effects.rotation)
 
@@ -1050,6 +1131,8 @@ class Scene:
             return obj
         out = conv(self)
         out["contact"]["normal"]["model"] = self.contact.normal.model
+        for law, entry in zip(self.type_contacts, out["type_contacts"]):
+            entry["normal"]["model"] = law.normal.model
         for wall, entry in zip(self.walls, out["walls"]):
             if wall.contact is not None:
                 entry["contact"]["normal"]["model"] = wall.contact.normal.model
@@ -1067,7 +1150,8 @@ class Scene:
         particles = Particles(np.array(p["position"]), np.array(p["radius"]),
                               np.array(density) if isinstance(density, list) else density,
                               p["thickness"], np.array(p["velocity"]),
-                              np.array(p["angular_velocity"]))
+                              np.array(p["angular_velocity"]),
+                              None if p.get("types") is None else np.array(p["types"]))
         # a file written before particle groups has none
         groups = tuple(ParticleGroup(g["name"], tuple(g["indices"]), tuple(g["velocity"]),
                                      g["angular_velocity"]) for g in data.get("groups", ()))
@@ -1086,7 +1170,9 @@ class Scene:
                    gravity=tuple(data["gravity"]), dt=data["dt"],
                    steps_per_contact=data["steps_per_contact"], force_dt=True,
                    skin=data["skin"], explode_fraction=data["explode_fraction"],
-                   name=data["name"], groups=groups)
+                   name=data["name"], groups=groups,
+                   type_contacts=tuple(contact_from_dict(c)
+                                       for c in data.get("type_contacts", ())))
 
     def replace(self, **changes) -> "Scene":
         """A copy with some fields changed (re-validated); dt is re-derived unless given."""

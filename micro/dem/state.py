@@ -9,6 +9,11 @@ position, velocity   (n, 2) m, m/s       always
 force                (n, 2) N            always (F^n, needed by the first half kick)
 mobility             (n,) -              always: 1 free, 0 in a frozen / driven group
                                          (from the scene, not checkpointed)
+ptype                (n,) int64          more than one contact law by type (from the
+                                         scene's particles.types, not checkpointed)
+law                  (T T, 16)           always: the law vector of each type pair (T = 1:
+                                         one row; micro.dem.mixing)
+wall_law             (W T, 16)           the law of each wall with each type
 omega, torque        (n, 1) rad/s, N m   effects.rotation
 angle                (n, 1) rad          effects.rotation (accumulated rotation)
 pair_i, pair_j       (P,) int64          always (Verlet list, sorted by key i n + j)
@@ -128,7 +133,12 @@ class State:
         self.scalars = np.array([0.0, scene.dt, 0.0, scene.skin, scene.explode_fraction, 0.0])
         self.height_servo = height_servo(scene)
         self.counters = np.zeros(1, dtype=np.int64)
-        self.law = scene.law_vector()
+        # (T T, LAW_SIZE) laws by type pair; the types (n,) only with more than one law (None:
+        # the one-type kernel variant reads row 0)
+        self.law = scene.law_table()
+        self.ptype = (None if scene.type_count == 1
+                      else np.array(scene.particles.types if scene.particles.types is not None
+                                    else np.zeros(n, dtype=np.int64), dtype=np.int64))
         # always a vector (zero when gravity is off): one kernel variant for both
         self.gravity = np.array(scene.gravity, dtype=float) if eff.gravity else np.zeros(2)
         walls = scene.walls

@@ -107,10 +107,13 @@ def record_contact(record, row, f_n, ftx, fty, branch, delta, f_hys, frx, fry):
 
 @inline
 def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_i, pair_j, dmax,
-                xi, xir, law, box, dt, force, torque, obs, record, observe, normal,
-                source_version):
+                xi, xir, law, ptype, ntypes, box, dt, force, torque, obs, record, observe,
+                normal, source_version):
     """Pair contacts p0..p1-1: forces (and torques) into ``force``/``torque``, history updated
     in place, history cleared for separated pairs.
+
+    ``law`` (T T, LAW_SIZE) holds the law of each type pair, row t_i T + t_j with the types
+    ``ptype`` (T = ``ntypes``); ``ptype`` None (one type) compiles to reading row 0 only.
 
     Effective mass m_eff = m_i m_j / (mu_j m_i + mu_i m_j) with the mobilities mu (1 free, 0 a
     group member: a body of infinite mass), i.e. m_i m_j / (m_i + m_j) for two free particles
@@ -119,10 +122,13 @@ def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_
     plastic = dmax is not None
     friction = xi is not None
     rolling = xir is not None
-    lever = law[Law.LEVER_ARM]     # lever arms a = r - lever delta (conventions)
+    lw = law[0]
+    lever = lw[Law.LEVER_ARM]     # lever arms a = r - lever delta (conventions: all types)
     for p in range(p0, p1):
         i = np.uint64(pair_i[p])   # unsigned: no negative-index wraparound check
         j = np.uint64(pair_j[p])
+        if ptype is not None:
+            lw = law[ptype[i] * ntypes + ptype[j]]
         dx, dy, k = minimum_image(position[i, 0], position[i, 1], position[j, 0],
                                   position[j, 1], box)
         r2 = dx * dx + dy * dy
@@ -169,7 +175,7 @@ def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_
         r0 = xir[p, 0] if rolling else 0.0
         r1 = xir[p, 1] if rolling else 0.0
         (f_n, f_hys, nd, branch, k_branch, ftx, fty, x0, x1, frx, fry, r0, r1) = contact_law(
-            delta, nx, ny, rvx, rvy, vrx, vry, a12, m_eff, d0, x0, x1, r0, r1, law, dt,
+            delta, nx, ny, rvx, rvy, vrx, vry, a12, m_eff, d0, x0, x1, r0, r1, lw, dt,
             normal, plastic, friction, rolling, source_version)
         if plastic:
             dmax[p] = nd
@@ -198,7 +204,7 @@ def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_
             obs[1] += fx * dy
             obs[2] += fy * dx
             obs[3] += fy * dy
-            obs[4] += contact_energy(f_hys, k_branch, law, friction, rolling, x0, x1, r0, r1)
+            obs[4] += contact_energy(f_hys, k_branch, lw, friction, rolling, x0, x1, r0, r1)
             obs[5] += 1.0
             if observe == OBSERVE_ALL:
                 record_contact(record, p, f_n, ftx, fty, branch, delta, f_hys, frx, fry)
@@ -206,10 +212,13 @@ def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_
 
 @inline
 def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, wxi, wxir,
-                wall_normal, wall_offset, wall_velocity, wall_servo, wall_law, dt, force, torque,
-                wall_force, wall_obs, obs, wrecord, observe, normal, source_version):
+                wall_normal, wall_offset, wall_velocity, wall_servo, wall_law, ptype, ntypes, dt,
+                force, torque, wall_force, wall_obs, obs, wrecord, observe, normal,
+                source_version):
     """Wall contacts: a wall is a body of infinite mass and radius, so a12 = 2 r_i and
-    m_eff = m_i; the contact normal is the wall normal (from the wall to the particle).
+    m_eff = m_i; the contact normal is the wall normal (from the wall to the particle). The
+    law of wall w with a particle of type t is row w T + t of ``wall_law`` (row w for one
+    type, ``ptype`` None).
 
     A finite wall (wall_servo[w, 4] != 0) touches particle i only while
     s_lo <= t . x_i <= s_hi, t = (-n_y, n_x), with the current extent [s_lo, s_hi] =
@@ -220,6 +229,7 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
     for q in range(wall_i.shape[0]):
         w = wall_w[q]
         i = wall_i[q]
+        lw = wall_law[w] if ptype is None else wall_law[w * ntypes + ptype[i]]
         nx = wall_normal[w, 0]
         ny = wall_normal[w, 1]
         gap = nx * position[i, 0] + ny * position[i, 1] - wall_offset[w]
@@ -244,7 +254,7 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
             continue
         rvx = velocity[i, 0] - wall_velocity[w, 0]
         rvy = velocity[i, 1] - wall_velocity[w, 1]
-        ai = radius[i] - wall_law[w, Law.LEVER_ARM] * delta
+        ai = radius[i] - lw[Law.LEVER_ARM] * delta
         a12 = 2.0 * radius[i]
         vrx = 0.0
         vry = 0.0
@@ -262,7 +272,7 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
         r0 = wxir[q, 0] if rolling else 0.0
         r1 = wxir[q, 1] if rolling else 0.0
         (f_n, f_hys, nd, branch, k_branch, ftx, fty, x0, x1, frx, fry, r0, r1) = contact_law(
-            delta, nx, ny, rvx, rvy, vrx, vry, a12, mass[i], d0, x0, x1, r0, r1, wall_law[w],
+            delta, nx, ny, rvx, rvy, vrx, vry, a12, mass[i], d0, x0, x1, r0, r1, lw,
             dt, normal, plastic, friction, rolling, source_version)
         if plastic:
             wdmax[q] = nd
@@ -292,7 +302,7 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
             obs[1] += fx * ny * gap
             obs[2] += fy * nx * gap
             obs[3] += fy * ny * gap
-            obs[4] += contact_energy(f_hys, k_branch, wall_law[w], friction, rolling, x0, x1,
+            obs[4] += contact_energy(f_hys, k_branch, lw, friction, rolling, x0, x1,
                                      r0, r1)
             obs[6] += 1.0
             if observe == OBSERVE_ALL:
@@ -448,9 +458,12 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
     def step(phase, nsteps, observe_last, threads, position, velocity, force, radius, mass,
              inv_mass, mobility, omega, torque, inv_inertia, angle, displacement, pair_i, pair_j,
              dmax, xi, xir, wall_w, wall_i, wdmax, wxi, wxir, wall_normal, wall_offset,
-             wall_velocity, wall_servo, wall_force, wall_obs, wall_disp, law, wall_law, box,
-             height_servo, scalars, counters, gravity, fbuf, tbuf, obuf, obs, record, wrecord):
+             wall_velocity, wall_servo, wall_force, wall_obs, wall_disp, law, wall_law, ptype,
+             box, height_servo, scalars, counters, gravity, fbuf, tbuf, obuf, obs, record,
+             wrecord):
         n = position.shape[0]
+        # laws by type pair: T types, row t_i T + t_j (one type: ptype None, row 0)
+        ntypes = 1 if ptype is None else int(math.sqrt(law.shape[0]) + 0.5)
         n_pairs = pair_i.shape[0]
         n_walls = wall_normal.shape[0]
         dt = scalars[1]
@@ -501,13 +514,13 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
                             tbuf[t, i, 0] = 0.0
                         pair_forces(n_pairs * t // nt, n_pairs * (t + 1) // nt, position,
                                     velocity, radius, mass, mobility, omega, pair_i, pair_j, dmax,
-                                    xi, xir, law, box, dt, fbuf[t], tbuf[t], obuf[t], record,
-                                    observe, NORMAL, SOURCE)
+                                    xi, xir, law, ptype, ntypes, box, dt, fbuf[t], tbuf[t],
+                                    obuf[t], record, observe, NORMAL, SOURCE)
                     else:
                         pair_forces(n_pairs * t // nt, n_pairs * (t + 1) // nt, position,
                                     velocity, radius, mass, mobility, omega, pair_i, pair_j, dmax,
-                                    xi, xir, law, box, dt, fbuf[t], None, obuf[t], record,
-                                    observe, NORMAL, SOURCE)
+                                    xi, xir, law, ptype, ntypes, box, dt, fbuf[t], None,
+                                    obuf[t], record, observe, NORMAL, SOURCE)
                 if observe:
                     for u in range(nt):
                         for c in range(8):
@@ -522,15 +535,13 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
                     if tbuf is not None:
                         wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i,
                                     wdmax, wxi, wxir, wall_normal, wall_offset, wall_velocity,
-                                    wall_servo, wall_law, dt, fbuf[0], tbuf[0], wall_force,
-                                    wall_obs, obs, wrecord, observe, NORMAL,
-                                    SOURCE)
+                                    wall_servo, wall_law, ptype, ntypes, dt, fbuf[0], tbuf[0],
+                                    wall_force, wall_obs, obs, wrecord, observe, NORMAL, SOURCE)
                     else:
                         wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i,
                                     wdmax, wxi, wxir, wall_normal, wall_offset, wall_velocity,
-                                    wall_servo, wall_law, dt, fbuf[0], None, wall_force,
-                                    wall_obs, obs, wrecord, observe, NORMAL,
-                                    SOURCE)
+                                    wall_servo, wall_law, ptype, ntypes, dt, fbuf[0], None,
+                                    wall_force, wall_obs, obs, wrecord, observe, NORMAL, SOURCE)
                     servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, dt)
                 fuse = s < nsteps - 1 and not control
                 for t in prange(nt):
@@ -601,8 +612,8 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
                 for c in range(8):
                     obs[c] = 0.0
             pair_forces(0, n_pairs, position, velocity, radius, mass, mobility, omega, pair_i,
-                        pair_j, dmax, xi, xir, law, box, dt, force, torque, obs, record, observe,
-                        NORMAL, SOURCE)
+                        pair_j, dmax, xi, xir, law, ptype, ntypes, box, dt, force, torque, obs,
+                        record, observe, NORMAL, SOURCE)
             for w in range(n_walls):
                 wall_force[w, 0] = 0.0
                 wall_force[w, 1] = 0.0
@@ -611,7 +622,7 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
             if n_walls > 0:
                 wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, wxi,
                             wxir, wall_normal, wall_offset, wall_velocity, wall_servo, wall_law,
-                            dt,
+                            ptype, ntypes, dt,
                             force, torque, wall_force, wall_obs, obs, wrecord, observe, NORMAL,
                             SOURCE)
                 servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, dt)

@@ -93,8 +93,9 @@ def test_effect_off_leaves_no_state_arrays():
     assert engine._tbuf is None
     off = [Law.NORMAL_2, Law.F0, Law.ZETA_N, Law.K_T, Law.MU_S, Law.MU_D, Law.ZETA_T, Law.K_R,
            Law.MU_R, Law.ZETA_R]
-    assert np.all(s.law[off] == 0.0)        # no adhesion (kc, f0), damping, friction, rolling
-    assert s.law[Law.NORMAL_1] == s.law[Law.NORMAL_0]   # plasticity off: Luding's k2 = k1
+    assert s.law.shape[0] == 1 and s.ptype is None      # one law: one row, no types
+    assert np.all(s.law[0, off] == 0.0)     # no adhesion (kc, f0), damping, friction, rolling
+    assert s.law[0, Law.NORMAL_1] == s.law[0, Law.NORMAL_0]   # plasticity off: k2 = k1
     on = _run(ALL_ON, BASE, (0.0, -9.81), steps=10).state
     for name in ("delta_max", "spring", "rolling_spring", "omega", "torque", "angle"):
         assert getattr(on, name) is not None, name
