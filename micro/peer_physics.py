@@ -48,9 +48,13 @@ from micro.cli import CommandParser, integer, real, run
 from micro.contact import ContactModel, Conventions
 from micro.dem.engine import Engine
 from micro.dem.lammps import write_lammps_data
+from micro.dem.layout import BoxEntry
+from micro.dem.state import State
 
 QUANTITIES = ("pressure", "mu_eff", "coordination")
 RUNS = ("lammps", "lammps_conventions", "toolkit_conventions")
+#: steps of the step-by-step comparison on the first packing (:func:`early_agreement`)
+EARLY_STEPS = 1000
 
 
 def time_means(series: dict) -> dict:
@@ -77,7 +81,7 @@ def engine_series(engine: Engine, steps: int, discard: int, sample_every: int) -
     engine.run(discard, sample_every=sample_every)
     rows = engine.run(steps - discard, sample_every=sample_every)
     return {"sxx": [r["stress_xx"] for r in rows], "syy": [r["stress_yy"] for r in rows],
-            "sxy": [r["stress_xy"] for r in rows], "z": [r["coordination"] for r in rows]}
+            "sxy": [r["stress_yx"] for r in rows], "z": [r["coordination"] for r in rows]}
 
 
 def with_lammps_conventions(engine: Engine) -> Engine:
@@ -106,57 +110,117 @@ def lammps_series(engine: Engine, steps: int, discard: int, sample_every: int) -
     model = scene.kernel_contact
     gamma_n, gamma_t = lammps_dashpots(scene)
     template = open(os.path.join(os.path.dirname(__file__), "dem", "physics_lammps.in")).read()
+    # fix deform changes the box at the end of a step, so LAMMPS' step-n forces see the tilt of
+    # step n - 1 while this engine's see the offset of step n: the data file's tilt is one
+    # step's image travel ahead, so that both codes' images coincide at every force
+    # evaluation (without it P differs by 2e-4 from the first step on, 200 discs)
+    ahead = State.from_arrays(scene, engine.state.arrays())
+    ahead.box[BoxEntry.LE_OFFSET] = np.mod(
+        ahead.box[BoxEntry.LE_OFFSET] + ahead.box[BoxEntry.LE_VELOCITY] * scene.dt,
+        ahead.box[BoxEntry.L_X])
     with tempfile.TemporaryDirectory() as tmp:
         data = os.path.join(tmp, "state.data")
-        write_lammps_data(data, scene, engine.state, title="micro.peer_physics state")
+        write_lammps_data(data, scene, ahead, title="micro.peer_physics state")
         text = template.format(
             data=data, area_density=scene.particles.density * scene.particles.thickness,
             kn=model.normal.k1, kt=model.friction.k_t, gamman=gamma_n, gammat=gamma_t,
             mu=model.friction.mu_s, skin=scene.skin, rate=scene.lees_edwards.shear_rate,
-            dt=scene.dt, every=sample_every, discard=discard, steps=steps - discard)
+            dt=scene.dt, every=sample_every, steps=steps)
         inp = os.path.join(tmp, "in.physics")
         with open(inp, "w") as f:
             f.write(text)
         out = subprocess.run([exe, "-in", inp, "-log", "none"], capture_output=True, text=True,
                              env=dict(os.environ, OMP_NUM_THREADS="1"), cwd=tmp)
-    runs = re.split(r"\n\s*Step\s+c_p\[1\]", out.stdout)
-    if out.returncode != 0 or len(runs) < 3:
+    table = re.split(r"\n\s*Step\s+c_p\[1\]", out.stdout)
+    if out.returncode != 0 or len(table) < 2:
         raise RuntimeError("LAMMPS failed:\n" + out.stdout[-3000:] + out.stderr[-2000:])
     rows = []
-    for line in runs[2].splitlines()[1:]:
+    for line in table[1].splitlines()[1:]:
         fields = line.split()
         if len(fields) != 5 or not re.fullmatch(r"\d+", fields[0]):
             break
         rows.append([float(v) for v in fields])
-    rows = np.array(rows[1:])            # the first row repeats the end of the discarded run
+    rows = np.array(rows)
+    rows = rows[rows[:, 0] > discard]          # the samples after the dropped steps
     lz = scene.particles.thickness
     return {"sxx": rows[:, 1] / lz, "syy": rows[:, 2] / lz, "sxy": rows[:, 3] / lz,
             "z": rows[:, 4]}
 
 
+def start_arrays(cohesive: Engine, rate: float) -> tuple:
+    """The common start of the three runs: the Hooke-equivalent engine of ``cohesive`` sheared
+    at ``rate`` [1/s] (:func:`micro.bench.hooke_equivalent`) and its state arrays, with the
+    streaming velocity re-profiled to the new rate (v_x += (rate - rate_0) (y - y_mid), so the
+    Lees-Edwards images move consistently) and no tangential springs (a LAMMPS data file
+    carries no contact history, so LAMMPS starts without them)."""
+    from micro.bench import hooke_equivalent
+    start = hooke_equivalent(cohesive, rate)
+    arrays = start.state.arrays()
+    box = arrays["box"]
+    arrays["velocity"][:, 0] += ((rate - cohesive.scene.lees_edwards.shear_rate)
+                                 * (arrays["position"][:, 1] - box[1] - 0.5 * box[3]))
+    arrays["spring"] = np.zeros_like(arrays["spring"])
+    return start.scene, arrays
+
+
+def fresh(scene, arrays) -> Engine:
+    """An engine on ``arrays`` under ``scene`` with the forces of its law at this state
+    (:meth:`Engine.setup_forces`, as LAMMPS' setup computes them)."""
+    engine = Engine.from_arrays(scene, arrays)
+    engine.setup_forces()
+    return engine
+
+
+def early_agreement(scene, arrays, steps: int) -> dict | None:
+    """Step-by-step P and sigma_xy of the first ``steps`` steps of LAMMPS and of both engine
+    runs from the common start: {run: {"max_first_10": (P, sigma_xy) largest |relative
+    difference| to LAMMPS over steps 1-10, "at_end": (P, sigma_xy) at ``steps``}}. The same
+    arithmetic gives round-off differences that chaos then amplifies; another convention
+    differs from the first step. None without LAMMPS."""
+    reference = lammps_series(fresh(scene, arrays), steps, 0, 1)
+    if reference is None:
+        return None
+    runs = {"lammps_conventions": engine_series(with_lammps_conventions(fresh(scene, arrays)),
+                                                steps, 0, 1),
+            "toolkit_conventions": engine_series(fresh(scene, arrays), steps, 0, 1)}
+
+    def relative(series):
+        p = 0.5 * (np.asarray(series["sxx"]) + np.asarray(series["syy"]))
+        p_ref = 0.5 * (reference["sxx"] + reference["syy"])
+        return np.abs(p / p_ref - 1.0), np.abs(np.asarray(series["sxy"]) / reference["sxy"] - 1)
+
+    out = {}
+    for name, series in runs.items():
+        dp, dxy = relative(series)
+        out[name] = {"max_first_10": (float(dp[:10].max()), float(dxy[:10].max())),
+                     "at_end": (float(dp[-1]), float(dxy[-1]))}
+    return out
+
+
 def one_packing(particles: int, seed: int, inertial_number: float, strain: float,
-                discard: float, samples: int) -> dict:
+                discard: float, samples: int, early: int = 0) -> dict:
     """The three runs (module docstring) from the packing of ``seed``: {run: time means}
-    (``lammps`` None without LAMMPS) and the run parameters."""
-    from micro.bench import (DEFAULT_WARMUP, STRESS, hooke_equivalent,
-                             sheared_cohesive_engine)
+    (``lammps`` None without LAMMPS), the run parameters and, with ``early`` > 0, the
+    step-by-step agreement of the first ``early`` steps (:func:`early_agreement`)."""
+    from micro.bench import DEFAULT_WARMUP, STRESS, sheared_cohesive_engine
     from micro.contact.groups import shear_rate_for
     cohesive = sheared_cohesive_engine(particles, seed)
     cohesive.run(DEFAULT_WARMUP["sheared-cohesive"], sample_every=100)
     p = cohesive.scene.particles
     rate = shear_rate_for(inertial_number, p.mean_diameter, p.density, STRESS)
-    start = hooke_equivalent(cohesive, rate)
-    dt = start.scene.dt
+    scene, arrays = start_arrays(cohesive, rate)
+    dt = scene.dt
     sample_every = max(1, int(round((strain - discard) / (rate * dt))) // samples)
-    dropped = int(round(discard / (rate * dt)))
+    dropped = sample_every * int(round(discard / (rate * dt * sample_every)))
     steps = dropped + sample_every * samples
-    series = {"lammps": lammps_series(start, steps, dropped, sample_every),
-              "lammps_conventions": engine_series(with_lammps_conventions(start), steps,
-                                                  dropped, sample_every),
-              "toolkit_conventions": engine_series(hooke_equivalent(cohesive, rate), steps,
-                                                   dropped, sample_every)}
+    series = {"lammps": lammps_series(fresh(scene, arrays), steps, dropped, sample_every),
+              "lammps_conventions": engine_series(
+                  with_lammps_conventions(fresh(scene, arrays)), steps, dropped, sample_every),
+              "toolkit_conventions": engine_series(fresh(scene, arrays), steps, dropped,
+                                                   sample_every)}
     return {"shear_rate": rate, "dt": dt, "steps": steps, "discarded_steps": dropped,
             "sample_every": sample_every,
+            "early": early_agreement(scene, arrays, early) if early else None,
             "means": {name: None if x is None else time_means(x) for name, x in series.items()}}
 
 
@@ -166,8 +230,8 @@ def compare(particles: int, seeds: int, inertial_number: float, strain: float, d
     with a 95 % t interval, and the paired relative differences (this engine / LAMMPS - 1,
     per packing) with theirs. Against LAMMPS when it ran, else the toolkit's conventions
     against LAMMPS' in this engine."""
-    packings = [one_packing(particles, seed, inertial_number, strain, discard, samples)
-                for seed in range(seeds)]
+    packings = [one_packing(particles, seed, inertial_number, strain, discard, samples,
+                            early=EARLY_STEPS if seed == 0 else 0) for seed in range(seeds)]
     reference = "lammps" if packings[0]["means"]["lammps"] is not None else "lammps_conventions"
     ran = [name for name in RUNS if packings[0]["means"][name] is not None]
     out = {"particles": particles, "seeds": seeds, "inertial_number": inertial_number,
@@ -175,6 +239,7 @@ def compare(particles: int, seeds: int, inertial_number: float, strain: float, d
            "steps": packings[0]["steps"], "dt": packings[0]["dt"],
            "shear_rate": packings[0]["shear_rate"], "reference": reference,
            "per_packing": [p["means"] for p in packings],
+           "early_agreement": packings[0]["early"],
            "runs": {name: {q: interval([p["means"][name][q] for p in packings])
                            for q in QUANTITIES} for name in ran},
            "relative_to_reference": {
@@ -212,6 +277,12 @@ def main(argv=None):
     for name, stats in result["runs"].items():
         cells = " | ".join(f"{m:.5g} +- {h:.2g}" for m, h in (stats[q] for q in QUANTITIES))
         print(f"| {name} | {cells} |")
+    early = result["early_agreement"]
+    for name, stats in (early or {}).items():
+        (p10, xy10), (p_end, xy_end) = stats["max_first_10"], stats["at_end"]
+        print(f"{name} vs LAMMPS step by step (first packing): |dP/P| <= {p10:.1e}, "
+              f"|d sigma_xy / sigma_xy| <= {xy10:.1e} over steps 1-10; {p_end:.1e}, "
+              f"{xy_end:.1e} at step {EARLY_STEPS}")
     for name, rel in result["relative_to_reference"].items():
         print(f"{name} vs {result['reference']} (paired): " + ", ".join(
             f"{q} {100 * d:+.2f} +- {100 * h:.2f} %" for q, (d, h) in rel.items()))

@@ -23,7 +23,7 @@ import numpy as np
 from micro.contact.luding import BRANCH_NAMES
 from micro.contact.normal import normal_elastic
 from micro.dem.kernels import CODE_DONE, CODE_EXPLODED, CODE_REBUILD, step_kernel
-from micro.dem.layout import BoxEntry, Law, Scalar
+from micro.dem.layout import BoxEntry, HeightServo, Law, Scalar, ServoColumn
 from micro.dem.d2.neighbours import minimum_image
 from micro.dem.scene import Scene
 from micro.dem.state import State
@@ -96,23 +96,7 @@ class Engine:
                 self.record = np.zeros((s.pair_i.shape[0], 8))
             if observe and self.wall_record.shape[0] != s.wall_i.shape[0]:
                 self.wall_record = np.zeros((s.wall_i.shape[0], 8))
-            t0 = _time.perf_counter()
-            code, done, bad = self._kernel(
-                phase, remaining, observe, self.threads, s.position, s.velocity, s.force,
-                s.radius, s.mass, s.inv_mass, s.mobility, s.omega, s.torque, s.inv_inertia, s.angle,
-                s.displacement, s.pair_i, s.pair_j, s.delta_max, s.spring, s.rolling_spring,
-                s.wall_w, s.wall_i, s.wall_delta_max, s.wall_spring, s.wall_rolling_spring,
-                s.wall_normal, s.wall_offset, s.wall_velocity, s.wall_servo, s.wall_force,
-                s.wall_obs, s.wall_disp, s.law, s.wall_law, s.ptype, s.box, s.height_servo,
-                s.scalars,
-                s.counters, s.gravity,
-                self._fbuf, self._tbuf, self._obuf, self.observables, self.record,
-                self.wall_record)
-            elapsed = _time.perf_counter() - t0
-            if self.first_call_seconds is None:
-                self.first_call_seconds = elapsed
-            else:
-                self.kernel_seconds += elapsed
+            code, done, bad = self._call_kernel(s, phase, remaining, observe)
             remaining -= done
             if code == CODE_DONE:
                 break
@@ -128,6 +112,52 @@ class Engine:
                                      | ~np.isfinite(s.position).all(axis=1))[0])
             diagnostic = self.diagnose(bad)
             raise SimulationDiverged(diagnostic["message"], diagnostic)
+
+    def _call_kernel(self, s: State, phase: int, steps: int, observe: bool):
+        """One call of the step kernel on the state ``s``; (code, steps done, particle)."""
+        t0 = _time.perf_counter()
+        out = self._kernel(
+            phase, steps, observe, self.threads, s.position, s.velocity, s.force,
+            s.radius, s.mass, s.inv_mass, s.mobility, s.omega, s.torque, s.inv_inertia, s.angle,
+            s.displacement, s.pair_i, s.pair_j, s.delta_max, s.spring, s.rolling_spring,
+            s.wall_w, s.wall_i, s.wall_delta_max, s.wall_spring, s.wall_rolling_spring,
+            s.wall_normal, s.wall_offset, s.wall_velocity, s.wall_servo, s.wall_force,
+            s.wall_obs, s.wall_disp, s.law, s.wall_law, s.ptype, s.box, s.height_servo,
+            s.scalars, s.counters, s.gravity,
+            self._fbuf, self._tbuf, self._obuf, self.observables, self.record,
+            self.wall_record)
+        elapsed = _time.perf_counter() - t0
+        if self.first_call_seconds is None:
+            self.first_call_seconds = elapsed
+        else:
+            self.kernel_seconds += elapsed
+        return out
+
+    def setup_forces(self) -> None:
+        """The forces F and torques T of the current state under the scene's law, without
+        stepping (LAMMPS computes them in the ``setup`` of every run): one force evaluation on
+        a copy of the state with dt = 0 (no motion, no history increment, servos idle); the
+        forces and torques go into the state, the observables and records into the engine,
+        so :meth:`stress` and :attr:`record` then describe this state.
+
+        The first half kick of velocity Verlet uses the state's force array. A fresh engine's
+        is zero (F^0 = 0: its first step moves the particles by their velocities only), and a
+        state carried from another run (:meth:`from_arrays`, :meth:`continue_with`) brings the
+        forces of its old law; call this before the first step to start from the scene's
+        law's forces, as LAMMPS does (docs/dem.md, "The first step")."""
+        s = self.state
+        probe = State.from_arrays(self.scene, s.arrays())
+        probe.scalars[Scalar.DT] = 0.0
+        probe.height_servo[HeightServo.ACTIVE] = 0.0
+        probe.wall_servo[:, ServoColumn.ACTIVE] = 0.0      # (a servo divides by dt)
+        if self.record.shape[0] != probe.pair_i.shape[0]:
+            self.record = np.zeros((probe.pair_i.shape[0], 8))
+        if self.wall_record.shape[0] != probe.wall_i.shape[0]:
+            self.wall_record = np.zeros((probe.wall_i.shape[0], 8))
+        self._call_kernel(probe, 1, 1, True)      # phase 1: forces first, no drift
+        s.force[:] = probe.force
+        if s.torque is not None:
+            s.torque[:] = probe.torque
 
     # ---- diagnostics ----------------------------------------------------------------------
     def contacts_of(self, particle: int) -> list[dict]:

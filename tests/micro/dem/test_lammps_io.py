@@ -57,6 +57,11 @@ def test_the_initial_pressure_equals_that_of_lammps():
     engine.advance(1, observe=True)
     sigma = engine.stress() / 1e3
     assert 0.5 * (sigma[0, 0] + sigma[1, 1]) == pytest.approx(LAMMPS_PRESSURE, rel=1e-12)
+    # the same without a step: the forces and stress of the state itself (LAMMPS' setup)
+    still = Engine(hooke_scene(read_lammps_data(DATA, units="micro")))
+    still.setup_forces()
+    np.testing.assert_allclose(still.stress(), engine.stress(), rtol=1e-12)
+    assert still.state.step == 0 and np.any(still.state.force != 0.0)
     np.testing.assert_allclose([sigma[0, 0], sigma[1, 1], sigma[0, 1]], LAMMPS_STRESS,
                                rtol=1e-12)
 
