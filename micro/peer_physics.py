@@ -8,13 +8,16 @@ The state: the shear tests' stress-controlled periodic cell of the kc = 8e8 law 
 LAMMPS ``gran/hooke/history`` has (:func:`micro.bench.hooke_equivalent`: linear spring k1,
 Coulomb friction with tangential history, rotation, dashpots; Lees-Edwards shear at fixed
 volume, at the rate of the inertial number ``--inertial-number`` at 3 kPa, faster than the
-shear tests' 1e-3 so that a run reaches the steady state). From that state three runs to the
-shear strain ``--strain``, the first ``--discard`` of it dropped and the rest sampled
-``--samples`` times:
+shear tests' 1e-3 so that a run reaches the steady state). The common start
+(:func:`start_arrays`): no tangential springs (a LAMMPS data file carries none), the streaming
+velocity re-profiled to the new rate, and each run's first forces computed from this state
+under its own law (:meth:`micro.dem.engine.Engine.setup_forces`, as LAMMPS' setup does). From
+it three runs to the shear strain ``--strain``, the first ``--discard`` of it dropped and the
+rest sampled ``--samples`` times:
 
 * ``lammps``: LAMMPS itself (``fix deform xy erate``, ``remap v``; the Lees-Edwards offset as
-  the initial tilt), with gamma_n, gamma_t per unit mass from the restitutions at the median
-  mass (:func:`micro.bench.lammps_dashpots`);
+  the initial tilt, one step ahead: :func:`lammps_series`), with gamma_n, gamma_t per unit
+  mass from the restitutions at the median mass (:func:`micro.bench.lammps_dashpots`);
 * ``lammps_conventions``: this engine set to LAMMPS' conventions
   (:meth:`micro.contact.conventions.Conventions.lammps`: the same gamma_n, gamma_t per unit
   mass, Coulomb limit mu |F_n|, lever arm r);
@@ -27,7 +30,9 @@ The trajectories are chaotic (they part within a few thousand steps) and at fixe
 wanders by +-20 % over tenths of strain, so one packing's time means do not compare: the runs
 are repeated on ``--seeds`` independent packings, each quantity is reported as the mean over
 the packings with a 95 % t interval, and the differences to LAMMPS as paired relative
-differences (per packing, this engine / LAMMPS - 1) with theirs. Prints a table and, as the
+differences (per packing, this engine / LAMMPS - 1) with theirs. On the first packing the
+first 1,000 steps are also compared step by step (:func:`early_agreement`): the same arithmetic
+agrees to round-off before chaos parts the runs. Prints a table and, as the
 last line, a JSON object; without LAMMPS (``lmp`` on the PATH) the LAMMPS runs are skipped and
 the toolkit's conventions are compared with LAMMPS' in this engine.
 """
