@@ -53,7 +53,6 @@ FRICTION_LIMITS = ("hysteretic", "total_normal")
 #: (``Law.LEVER_ARM``: a_i = r_i - fraction * delta)
 LEVER_ARMS = {"contact_point": 0.5, "radius": 0.0}
 
-DAMPING_RESTITUTION = 0
 DAMPING_K1_BASED = 1
 DAMPING_PER_UNIT_MASS = 2
 
@@ -106,10 +105,6 @@ class Conventions:
         """LIGGGHTS ``model hooke`` / ``hooke/hysteresis`` with ``tangential history``:
         dashpots from k1 and the restitution, Coulomb limit mu |F_n|, lever arm r_i - delta/2."""
         return cls("k1_based", friction_limit="total_normal", lever_arm="contact_point")
-
-    @property
-    def is_default(self) -> bool:
-        return self == Conventions()
 
     @property
     def damping_code(self) -> int:

@@ -54,7 +54,7 @@ def test_conventions_validate_and_name_the_option():
         Conventions.lammps(gamma_n=1.0, gamma_t=-1.0)
     with pytest.raises(ParameterError, match="normal.restitution"):
         ContactModel(HookeParameters(k=1e8, restitution=0.5), conventions=Conventions.lammps(1.0))
-    assert Conventions().is_default and not Conventions.liggghts().is_default
+    assert Conventions.liggghts() != Conventions() != Conventions.lammps()
 
 
 def test_scene_json_keeps_the_conventions_and_old_files_read_as_defaults():
