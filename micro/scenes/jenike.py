@@ -166,6 +166,7 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
                 density: float = TIO2_DENSITY, height_ratio: float = ASTM_HEIGHT_RATIO,
                 shear_zone_diameters: float = 10.0, relaxation_contacts: float = 2.0,
                 lid_speed: float = 1e-2, max_overlap: float = 1e-2,
+                lid_integral_gain: float | None = 0.0,
                 name: str = "jenike") -> "JenikeCell":
     """A 2D Jenike cell of ``n_particles`` discs under the lid stress ``sigma`` [Pa].
 
@@ -174,7 +175,15 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     kappa_s = k1 / (sigma L_z); ``kappa_s=None`` takes it as given. The drive velocity
     v = gamma_dot h_s follows from the inertial number ``inertial`` (module docstring); the scene
     is built with the drive on (:meth:`JenikeCell.consolidate` stops it). The lid's servo has
-    relaxation time ``relaxation_contacts`` t_c and approach speed ``lid_speed`` d / t_c.
+    relaxation time ``relaxation_contacts`` t_c and approach speed ``lid_speed`` d / t_c, and
+    the integral gain ``lid_integral_gain`` (:class:`micro.dem.scene.Servo`: 0, the default,
+    proportional only; None the critically damped alpha / 4). The integral term removes the
+    proportional servo's steady lag behind a dilating packing: kc = 8e8 law, 200 discs,
+    I = 2e-3, seeds 2-4, mean lid stress +0.8 to +4.9 % off 300 Pa and -0.9 to +0.3 % off the
+    3 kPa preshear, against +35 % (1142 Pa at 300 Pa, seed 3) proportional only. It is not
+    yet the default: with it the largest overlap of that run grew from <= 0.095 d to 0.18 d,
+    and a 0.04-strain shear of the cell protocol's quick Jenike cell read a negative mean tau
+    (not yet understood).
     The default 2 t_c is faster than the engine's 10 t_c: the servo's force lag behind a
     dilatancy rate v_dil is dF / F* = k_wall tau v_dil / F*, which grows like sqrt(kappa_s) I;
     measured on 200 discs (kappa_s = 1e3, mu = 0.5, sigma = 3 kPa) the mean lid stress over
@@ -242,7 +251,8 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     lid_y = float(np.max(position[:, 1] + packing.radius))     # the lid rests on the top disc
     # the servo's approach speed lid_speed d / t_c (the scene's t_c, as in State)
     t_c = contact_time(particles, kernel_contact_model(scaled, effects), effects.rotation)
-    servo = Servo(sigma, relaxation_contacts=relaxation_contacts, max_speed=lid_speed * d / t_c)
+    servo = Servo(sigma, relaxation_contacts=relaxation_contacts, max_speed=lid_speed * d / t_c,
+                  integral_gain=lid_integral_gain)
     walls = _walls(width, y_gap, y_top, lid_y, drive, servo, rim=width)
     scene = Scene(particles, scaled, Box((-width, -height), (3.0 * width, y_top),
                                          (False, False)),

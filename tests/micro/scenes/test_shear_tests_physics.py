@@ -195,14 +195,14 @@ PRESHEAR_TRAVEL = 3.0             # d at sigma_pre
 LOW_TRAVEL = 3.0                  # d at sigma_pre / 10
 
 
-@pytest.fixture(scope="module")
-def cohesive_far_below():
+def _far_below(lid_integral_gain):
     """kc = 8e8 N/m preset (f0 = 5 nN, all effects on), 200 discs at I = 2e-3: consolidated and
     presheared at 3 kPa, lid stress cut to 300 Pa, 20,000 steps (~400 t_c) at rest, sheared.
     I = 2e-3 as in test_jenike.py: cheaper and harder on the servo than 1e-3 (its lag grows
     with the dilation rate)."""
     cell = jenike_cell(JENIKE_N, model=table1_preset("cohesive_kc8e8"), sigma=SIGMA,
-                       porosity=0.18, seed=2, inertial=2e-3, kappa_s=1e3)
+                       porosity=0.18, seed=2, inertial=2e-3, kappa_s=1e3,
+                       lid_integral_gain=lid_integral_gain)
     geometry = cell.geometry
     engine = cell.consolidate(cell.engine(), 60_000)
     pre = cell.travel(engine, PRESHEAR_TRAVEL * geometry.diameter)
@@ -216,6 +216,18 @@ def cohesive_far_below():
     record = {key: np.concatenate([r[key] for r in records]) for key in records[0]}
     return {"geometry": geometry, "pre": pre, "pre_overlaps": pre_overlaps, "engine": low,
             "relaxed": relaxed, "record": record, "overlaps": np.array(overlaps)}
+
+
+@pytest.fixture(scope="module")
+def cohesive_far_below():
+    """The run of :func:`_far_below` with the Jenike cell's default, proportional lid servo."""
+    return _far_below(0.0)
+
+
+@pytest.fixture(scope="module")
+def cohesive_far_below_integral():
+    """The same run with the lid servo's integral term (``lid_integral_gain=None``)."""
+    return _far_below(None)
 
 
 @pytest.mark.slow
@@ -294,3 +306,21 @@ def test_cohesive_jenike_lid_servo_holds_a_tenth_of_the_preshear(cohesive_far_be
     travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
     late = travel >= 1.0
     assert record["sigma_lid"][late].mean() == pytest.approx(COHESIVE_LOW, rel=0.25)
+
+
+@pytest.mark.slow
+def test_the_integral_lid_servo_holds_the_preshear_and_a_tenth_of_it(cohesive_far_below_integral):
+    """With the integral term the mean lid stress over the last 2 d of the preshear is within
+    3 % of 3 kPa and over u >= 1 d at 300 Pa within 10 % of it (the strict xfail above, with
+    the proportional servo, reads 898 Pa). Measured on seeds 2, 3, 4: -0.5, +0.3, -0.9 % at
+    3 kPa and +2.6, +0.8, +4.9 % at 300 Pa; proportional only, seed 3: +35 % and 1142 Pa. Not
+    the default yet: the largest overlap of this run is 0.18 d against <= 0.095 d with the
+    proportional servo (the bound of the no-explosion test above is 0.15 d)."""
+    c = cohesive_far_below_integral
+    g, record, pre = c["geometry"], c["record"], c["pre"]
+    assert np.isfinite(record["sigma_lid"]).all()
+    assert np.isfinite(c["engine"].state.position).all()
+    late_pre = pre["shear_displacement"] >= (PRESHEAR_TRAVEL - 2.0) * g.diameter
+    assert pre["sigma_lid"][late_pre].mean() == pytest.approx(SIGMA, rel=0.03)
+    travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
+    assert record["sigma_lid"][travel >= 1.0].mean() == pytest.approx(COHESIVE_LOW, rel=0.10)
