@@ -296,8 +296,8 @@ def test_cohesive_jenike_lid_servo_stays_stable_far_below_the_preshear(cohesive_
     "the lid servo is proportional only: against a dilating packing it lags by "
     "k_wall tau v_dil, several times F* at a low target (mean lid stress at 300 Pa: 898 Pa "
     "here; 1,129 Pa with tau = 2 t_c and 694 Pa with 1 t_c in 4 d + 4 d runs at I = 2e-3, "
-    "593 Pa with 2 t_c at I = 1e-3; +31 % at the 3 kPa preshear); needs an integral or "
-    "feed-forward term in micro.dem.d2.kernels.servo_update"))
+    "593 Pa with 2 t_c at I = 1e-3; +31 % at the 3 kPa preshear); the integral term holds "
+    "it (lid_integral_gain=None, the test below) but is not yet the Jenike cell's default"))
 def test_cohesive_jenike_lid_servo_holds_a_tenth_of_the_preshear(cohesive_far_below):
     """The mean lid stress over u >= 1 d at 300 Pa is within 25 % of the target (the periodic
     cell's height servo holds 300 Pa to 13-25 % with this law)."""
