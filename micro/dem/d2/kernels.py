@@ -47,7 +47,7 @@ from numba import prange
 from micro.contact.luding import BRANCH_NONE
 from micro.contact.slots import Slots
 from micro.dem.d2.integrate import drift_range, kick_kick_drift_range, kick_range, wrap_range
-from micro.dem.d2.neighbours import minimum_image
+from micro.dem.d2.neighbours import image_lengths, minimum_image_within
 from micro.dem.d2.pair_law import contact_law
 from micro.dem.layout import BoxEntry, HeightServo, Law, Scalar, ServoColumn
 from micro.jit import LAW_MODULES, law_source_version
@@ -124,13 +124,15 @@ def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_
     rolling = xir is not None
     lw = law[0]
     lever = lw[Law.LEVER_ARM]     # lever arms a = r - lever delta (conventions: all types)
+    length_x, length_y, offset, half_x, half_y = image_lengths(box)
     for p in range(p0, p1):
         i = np.uint64(pair_i[p])   # unsigned: no negative-index wraparound check
         j = np.uint64(pair_j[p])
         if ptype is not None:
             lw = law[ptype[i] * ntypes + ptype[j]]
-        dx, dy, k = minimum_image(position[i, 0], position[i, 1], position[j, 0],
-                                  position[j, 1], box)
+        dx, dy, k = minimum_image_within(position[i, 0], position[i, 1], position[j, 0],
+                                         position[j, 1], length_x, length_y, offset,
+                                         half_x, half_y)
         r2 = dx * dx + dy * dy
         cut = radius[i] + radius[j]
         if r2 >= cut * cut:

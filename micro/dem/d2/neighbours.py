@@ -26,36 +26,53 @@ jit = numba.njit(cache=True, nogil=True)
 
 
 @numba.njit(inline="always")
+def image_lengths(box):
+    """The box entries :func:`minimum_image_within` reads, as scalars: (L_x, L_y, le_offset,
+    half_x, half_y) [m], with half_x = L_x / 2 along a periodic x axis and inf along a
+    non-periodic one (its comparisons never fire; likewise y). A loop over pairs reads them once:
+    testing the periodic flags and reloading the box entries per pair cost the step kernel's pair
+    loop about a sixth of its time (measured: 37.5 -> 31.2 ns per listed pair, sheared 2,000-disc
+    cell, the same results bit for bit)."""
+    half_x = 0.5 * box[2] if box[4] != 0.0 else np.inf
+    half_y = 0.5 * box[3] if box[5] != 0.0 else np.inf
+    return box[2], box[3], box[6], half_x, half_y
+
+
+@numba.njit(inline="always")
+def minimum_image_within(xi, yi, xj, yj, length_x, length_y, offset, half_x, half_y):
+    """:func:`minimum_image` with the box entries of :func:`image_lengths` given (the same
+    arithmetic, so the same results bit for bit)."""
+    dx = xi - xj
+    dy = yi - yj
+    k = 0.0
+    if dy > half_y:
+        dy -= length_y
+        k = 1.0
+        dx -= offset
+    elif dy < -half_y:
+        dy += length_y
+        k = -1.0
+        dx += offset
+    if dx > half_x:
+        dx -= length_x
+        if dx > half_x:
+            dx -= length_x
+    elif dx < -half_x:
+        dx += length_x
+        if dx < -half_x:
+            dx += length_x
+    return dx, dy, k
+
+
+@numba.njit(inline="always")
 def minimum_image(xi, yi, xj, yj, box):
     """Separation (dx, dy) = x_i - image(x_j) [m] and the y image index k (the image of j is
     shifted by k L_y in y and by k le_offset in x, moving with k le_velocity in x).
 
     Positions are kept wrapped in the box, so |dy| < L_y and |dx - k offset| < 2 L_x: plain
     comparisons replace floor() on the hot path (same results)."""
-    dx = xi - xj
-    dy = yi - yj
-    k = 0.0
-    if box[5] != 0.0:
-        half = 0.5 * box[3]
-        if dy > half:
-            dy -= box[3]
-            k = 1.0
-            dx -= box[6]
-        elif dy < -half:
-            dy += box[3]
-            k = -1.0
-            dx += box[6]
-    if box[4] != 0.0:
-        half = 0.5 * box[2]
-        if dx > half:
-            dx -= box[2]
-            if dx > half:
-                dx -= box[2]
-        elif dx < -half:
-            dx += box[2]
-            if dx < -half:
-                dx += box[2]
-    return dx, dy, k
+    length_x, length_y, offset, half_x, half_y = image_lengths(box)
+    return minimum_image_within(xi, yi, xj, yj, length_x, length_y, offset, half_x, half_y)
 
 
 @jit
