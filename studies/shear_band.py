@@ -39,10 +39,12 @@ Findings (default run, mu_prep = 0.1, eps_int = 0.172): the shear zone is centre
 the zone; the lower ring is at rest and the upper ring moves as a block); the zone is dilated
 (slab porosity 0.27-0.34 near the gap against 0.19-0.25 away from it) and its discs spin with
 the shear (omega about Omega / 2: the excess rotation, within +-0.1 v / d, is small and noisy
-in slabs of about 50 discs). Why the zone lies below the gap is not established here; a
-candidate is the upper ring's pushing wall, which drags the dilating packing down (see
-:mod:`studies.shear_porosity`: the split plane carries more than the lid stress). In the
-400-disc quick cell (12 d high) the zone is 4.6 +- 0.3 d high and 1.0 +- 0.1 d below the gap.
+in slabs of about 50 discs). These numbers were measured with the particles' law on the ring
+walls, before the walls had laws of their own; why the zone lay below the gap was not
+established (a candidate: the pushing wall's friction dragged the dilating packing down). In
+the 400-disc quick cell (12 d high) with the default smooth ring walls the zone is
+9.4 +- 0.8 d high and 0.32 +- 0.14 d below the gap (4.6 +- 0.3 d and 1.0 +- 0.1 d below with
+the particles' law on the walls).
 
 Writes ``shear_band.png`` (profiles and fit), ``shear_band.json`` (band, gamma, porosity,
 scaling record, dimensionless groups), ``shear_band.h5`` (profiles and the shear record); the

@@ -37,9 +37,10 @@ from micro.validation import ParameterError
 
 
 def segment(normal, start, end, *, velocity=(0.0, 0.0), servo: Servo | None = None,
-            length: float | None = None) -> Wall:
+            length: float | None = None, contact=None) -> Wall:
     """A finite wall through the points ``start`` and ``end`` [m] with unit normal ``normal``
-    (pointing into the particles; it must be perpendicular to end - start).
+    (pointing into the particles; it must be perpendicular to end - start) and the wall law
+    ``contact`` (None: the particles' law; :class:`micro.dem.scene.Wall`).
 
     offset = n . start, extent = sorted(t . start, t . end) with t = (-n_y, n_x)."""
     n = np.asarray(normal, dtype=float)
@@ -53,4 +54,4 @@ def segment(normal, start, end, *, velocity=(0.0, 0.0), servo: Servo | None = No
     t = np.array([-n[1], n[0]])
     lo, hi = sorted((float(t @ a), float(t @ b)))
     return Wall(tuple(n), float(n @ a), velocity=tuple(velocity), servo=servo, length=length,
-                extent=(lo, hi))
+                extent=(lo, hi), contact=contact)

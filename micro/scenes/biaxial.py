@@ -42,6 +42,7 @@ from micro.dem.scene import Box, Effects, Particles, Scene, Servo, Wall
 from micro.dem.state import State
 from micro.scenes.cell import ShearRecord, strain_origin
 from micro.scenes.scaling import Scaling, scale_for_shear
+from micro.scenes.wall_laws import wall_law
 from micro.validation import ParameterError, in_range, non_negative, positive
 
 BOTTOM, TOP, LEFT, RIGHT = 0, 1, 2, 3
@@ -172,22 +173,6 @@ def interior_stress(engine: Engine, margin: float) -> np.ndarray:
     return total / ((x_hi - x_lo) * (y_hi - y_lo) * engine.scene.particles.thickness)
 
 
-def side_wall_law(model: ContactModel, friction: float | None) -> ContactModel | None:
-    """The side walls' law: ``model``'s normal law without adhesion (f0 = kc = 0), with Coulomb
-    friction mu_w = ``friction`` (its k_t and restitution from ``model``; 0: frictionless);
-    ``None``: the particles' own law (returned as None, the wall default)."""
-    if friction is None:
-        return None
-    normal = model.normal.with_effects(adhesion=False, plasticity=True, damping=True)
-    if friction == 0.0:
-        return ContactModel(normal)
-    if model.friction is None:
-        raise ParameterError("side_wall_friction", friction,
-                             "0 or None for a law without friction")
-    return ContactModel(normal, dataclasses.replace(model.friction, mu_s=float(friction),
-                                                    mu_d=float(friction)))
-
-
 def biaxial_box(model: ContactModel, *, sigma_3: float, particles: int = 200,
                 area_fraction: float = 0.82, aspect: float = 2.0, seed: int = 0,
                 kappa_s: float = 1e3, inertial: float = 3e-4,
@@ -221,8 +206,8 @@ def biaxial_box(model: ContactModel, *, sigma_3: float, particles: int = 200,
     velocity = record.shear_rate * height
     top = float(np.max(position[:, 1] + packing.radius))
     servo = Servo(sigma_3, relaxation_contacts=relaxation_contacts, integral_gain=None)
-    side = side_wall_law(scaled, side_wall_friction)
-    platen = side_wall_law(scaled, platen_friction)
+    side = wall_law(scaled, side_wall_friction, "side_wall_friction")
+    platen = wall_law(scaled, platen_friction, "platen_friction")
     # the top wall starts under a servo too (isotropic consolidation); BiaxialBox.shear
     # switches it to the prescribed axial velocity. Each servo's length follows the walls it
     # spans (the platens' the side walls, the sides' the bottom and the top), as do their

@@ -69,6 +69,7 @@ from micro.dem.state import State
 from micro.dem.walls import segment
 from micro.scenes.cell import ShearRecord
 from micro.scenes.scaling import Scaling, scale_for_shear, steps_per_unit_strain
+from micro.scenes.wall_laws import wall_law
 from micro.validation import ParameterError, finite, in_range, positive
 
 #: filled height / cell diameter of the ASTM D6128 standard cell (about 35 mm / 95 mm)
@@ -145,18 +146,21 @@ def _area_fraction(porosity, area_fraction) -> float:
     return in_range("area_fraction", area_fraction, 0.5, 0.9)
 
 
-def _walls(width, y_gap, y_top, lid_y, drive, servo, rim) -> tuple:
-    """The eight walls in the index order of :class:`JenikeGeometry` (module docstring)."""
+def _walls(width, y_gap, y_top, lid_y, drive, servo, rim, side, rough) -> tuple:
+    """The eight walls in the index order of :class:`JenikeGeometry` (module docstring): the
+    ring walls and rims with the wall law ``side``, the bottom and the lid with ``rough``
+    (:func:`micro.scenes.wall_laws.wall_law`; None: the particles' law)."""
     below = -2.0 * y_gap
     v = (drive, 0.0)
-    return (Wall((0.0, 1.0), 0.0),
-            segment((1.0, 0.0), (0.0, below), (0.0, y_gap)),
-            segment((-1.0, 0.0), (width, below), (width, y_gap)),
-            segment((1.0, 0.0), (0.0, y_gap), (0.0, y_top), velocity=v),
-            segment((-1.0, 0.0), (width, y_gap), (width, y_top), velocity=v),
-            segment((0.0, -1.0), (0.0, lid_y), (width, lid_y), velocity=v, servo=servo),
-            segment((0.0, 1.0), (width, y_gap), (width + rim, y_gap)),
-            segment((0.0, -1.0), (-rim, y_gap), (0.0, y_gap), velocity=v))
+    return (Wall((0.0, 1.0), 0.0, contact=rough),
+            segment((1.0, 0.0), (0.0, below), (0.0, y_gap), contact=side),
+            segment((-1.0, 0.0), (width, below), (width, y_gap), contact=side),
+            segment((1.0, 0.0), (0.0, y_gap), (0.0, y_top), velocity=v, contact=side),
+            segment((-1.0, 0.0), (width, y_gap), (width, y_top), velocity=v, contact=side),
+            segment((0.0, -1.0), (0.0, lid_y), (width, lid_y), velocity=v, servo=servo,
+                    contact=rough),
+            segment((0.0, 1.0), (width, y_gap), (width + rim, y_gap), contact=side),
+            segment((0.0, -1.0), (-rim, y_gap), (0.0, y_gap), velocity=v, contact=side))
 
 
 def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
@@ -167,6 +171,7 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
                 shear_zone_diameters: float = 10.0, relaxation_contacts: float = 2.0,
                 lid_speed: float = 1e-2, max_overlap: float = 1e-2,
                 lid_integral_gain: float | None = 0.0,
+                side_wall_friction: float | None = 0.0, lid_friction: float | None = None,
                 name: str = "jenike") -> "JenikeCell":
     """A 2D Jenike cell of ``n_particles`` discs under the lid stress ``sigma`` [Pa].
 
@@ -189,6 +194,13 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     measured on 200 discs (kappa_s = 1e3, mu = 0.5, sigma = 3 kPa) the mean lid stress over
     u = 2-6 d was +8 % (I = 1e-3) and +39 % (I = 3e-3) off sigma with 10 t_c, and within 3 %
     with 1.5-3 t_c (stable; the mean over 1 d of travel scatters by up to +-16 %).
+    Walls have their own law (:func:`micro.scenes.wall_laws.wall_law`, scaled with the
+    particles' law): the ring side walls and the rims are smooth by default
+    (``side_wall_friction=0``: the particles' normal law without adhesion and friction, as the
+    polished rings of ASTM D6128; mu_w > 0 gives a wall friction angle atan mu_w; None the
+    particles' law, which sticks a cohesive packing to the rings), the bottom and the lid are
+    rough (``lid_friction=None``: the particles' law, friction and adhesion included; a number
+    gives the non-adhesive wall law of that friction coefficient).
     ``porosity`` eps or ``area_fraction`` phi = 1 - eps (exactly one) sets the packing area;
     the random packing (:func:`micro.dem.packing.random_packing`) is moved into the cell and
     its overlaps relaxed to below ``max_overlap`` d. Returns the :class:`JenikeCell` (scene and
@@ -253,7 +265,9 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     t_c = contact_time(particles, kernel_contact_model(scaled, effects), effects.rotation)
     servo = Servo(sigma, relaxation_contacts=relaxation_contacts, max_speed=lid_speed * d / t_c,
                   integral_gain=lid_integral_gain)
-    walls = _walls(width, y_gap, y_top, lid_y, drive, servo, rim=width)
+    walls = _walls(width, y_gap, y_top, lid_y, drive, servo, rim=width,
+                   side=wall_law(scaled, side_wall_friction, "side_wall_friction"),
+                   rough=wall_law(scaled, lid_friction, "lid_friction"))
     scene = Scene(particles, scaled, Box((-width, -height), (3.0 * width, y_top),
                                          (False, False)),
                   effects=effects, walls=walls, name=name)

@@ -59,7 +59,8 @@ def _trial_consolidation(cell: ShearCell, mu: float, contact_times: float) -> En
     return engine
 
 
-def search_mu_prep(reached, grid, targets, tolerance: float) -> list[tuple[float, float]]:
+def search_mu_prep(reached, grid, targets, tolerance: float,
+                   rounds: int = 1) -> list[tuple[float, float]]:
     """The mu_prep search of the module doc, written once: ``reached(mu) -> porosity`` runs one
     temporary-law consolidation at the preparation friction mu (any cell and any porosity
     measure; the caller keeps what else it needs from the trial, e.g. the engine).
@@ -69,8 +70,10 @@ def search_mu_prep(reached, grid, targets, tolerance: float) -> list[tuple[float
     ``tolerance``: at mu_a + w (mu_b - mu_a), w = (target - eps_a) / (eps_b - eps_a), between
     the neighbours (in mu, over the trials so far: earlier refinements included) of the
     closest trial that bracket the target; no trial if none bracket it (the target lies
-    outside the reached range, or the closest trial is a local extremum). Returns the trials
-    (mu, porosity) in the order run; the caller picks the closest one per target.
+    outside the reached range, or the closest trial is a local extremum). ``rounds`` > 1
+    repeats that pass over the targets (each round refines between the brackets of all trials
+    so far). Returns the trials (mu, porosity) in the order run; the caller picks the closest
+    one per target.
     """
     trials = []
 
@@ -80,18 +83,20 @@ def search_mu_prep(reached, grid, targets, tolerance: float) -> list[tuple[float
 
     for mu in grid:
         run(mu)
-    for target in targets:
-        ordered = sorted(trials, key=lambda trial: trial[0])
-        mus = np.array([m for m, _ in ordered])
-        values = np.array([v for _, v in ordered])
-        best = int(np.argmin(np.abs(values - target)))
-        if abs(values[best] - target) <= tolerance:
-            continue
-        for a, b in ((best - 1, best), (best, best + 1)):
-            if 0 <= a and b < len(values) and (values[a] - target) * (values[b] - target) < 0:
-                weight = (target - values[a]) / (values[b] - values[a])
-                run(mus[a] + weight * (mus[b] - mus[a]))
-                break
+    for _ in range(int(rounds)):
+        for target in targets:
+            ordered = sorted(trials, key=lambda trial: trial[0])
+            mus = np.array([m for m, _ in ordered])
+            values = np.array([v for _, v in ordered])
+            best = int(np.argmin(np.abs(values - target)))
+            if abs(values[best] - target) <= tolerance:
+                continue
+            for a, b in ((best - 1, best), (best, best + 1)):
+                if (0 <= a and b < len(values)
+                        and (values[a] - target) * (values[b] - target) < 0):
+                    weight = (target - values[a]) / (values[b] - values[a])
+                    run(mus[a] + weight * (mus[b] - mus[a]))
+                    break
     return trials
 
 

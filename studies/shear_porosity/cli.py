@@ -58,12 +58,12 @@ cell volume).
 Two features of the cell make tau / sigma_lid misleading, hence the split-plane stresses:
 
 * the upper ring's side walls are kinematic in y (in ASTM D6128 the ring floats): the dilating
-  packing slides up along the pushing wall, whose friction and adhesion (wall contacts use the
-  cohesive law) drag it down, so the split plane carries more than the lid stress
-  (kc = 8e8 N/m, 400 discs, over u = 0.5-2.5 d: lid 3.3 kPa, the pushing wall's vertical
-  force 2.4-3.1 kPa x W L_z, bottom 7-8 kPa; 600 discs, last quarter of the travel:
-  sigma_split 3.8-4.9 kPa against 3.1-3.2 kPa on the lid; Hooke + f0: 2.6-3.1 kPa, up to 14 %
-  below the lid, where the lower rim carries part of the upper ring's discs).
+  packing slides up along the pushing wall. The ring walls are smooth
+  (:func:`micro.scenes.jenike.jenike_cell`'s default wall law), so they carry no vertical force;
+  with the particles' law on them (as before the wall laws) their friction and adhesion drag
+  the packing down and the split plane carried more than the lid stress (kc = 8e8 N/m, 600
+  discs, last quarter of the travel: sigma_split 3.8-4.9 kPa against 3.1-3.2 kPa on the lid;
+  with the smooth walls, 250 discs: sigma_split = sigma_lid, docs/results.md section 6).
   tau_split / sigma_split is the mobilised friction of the packing itself;
 * F_s includes the upper rim, which drags the lower-ring discs under it (below the split
   plane); tau_split leaves it out.

@@ -24,6 +24,10 @@ TARGETS = (0.16, 0.18, 0.20)      # 2D interior porosities of the original Figur
 KAPPA_S = 1e3                     # stiffness number k1 / (sigma L_z) the laws are scaled to
 MU_GRID = (0.0, 0.1, 0.3, 1.0)    # preparation friction coefficients searched
 POROSITY_TOLERANCE = 0.005        # target met if |eps_int - target| <= this
+#: refinement rounds of the mu_prep search: with the smooth ring walls the interior porosity
+#: jumps from 0.168 to 0.187 between mu_prep 0.1 and 0.16 (seed 1, 250 discs), so one or two
+#: interpolated trials missed 0.18 by 0.007-0.008
+SEARCH_ROUNDS = 3
 
 
 def study_cell(preset: str, particles: int, seed: int, inertial: float):
@@ -44,8 +48,9 @@ class Trial:
 
 
 def prepare(particles: int, seed: int, inertial: float, targets=TARGETS):
-    """Temporary-law consolidations on the mu_prep grid (plus one interpolated trial per target
-    that the grid brackets but misses by more than POROSITY_TOLERANCE; the search is
+    """Temporary-law consolidations on the mu_prep grid (plus up to SEARCH_ROUNDS interpolated
+    trials per target that the trials bracket but miss by more than POROSITY_TOLERANCE; the
+    search is
     :func:`micro.scenes.preparation.search_mu_prep`). Returns (trials, chosen)
     with chosen[target] = (Trial, state arrays) of the closest trial."""
     cell = study_cell("hooke", particles, seed, inertial)
@@ -63,7 +68,7 @@ def prepare(particles: int, seed: int, inertial: float, targets=TARGETS):
         return trial
 
     search_mu_prep(lambda mu: trial_at(mu).interior_porosity, MU_GRID, targets,
-                   POROSITY_TOLERANCE)
+                   POROSITY_TOLERANCE, rounds=SEARCH_ROUNDS)
     chosen = {target: min(runs.values(), key=lambda entry: abs(entry[0].interior_porosity
                                                                - target))
               for target in targets}

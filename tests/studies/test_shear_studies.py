@@ -56,8 +56,9 @@ def test_porosity_files_open(porosity_run):
 
 
 def test_porosities_as_prepared(porosity_run):
-    # interior porosity within 0.005 of 0.18 and 0.20 (measured 0.177, 0.200); 0.16 is met
-    # (0.162) or, if the frictionless trial is still looser, that densest trial is reported
+    # interior porosity within 0.005 of 0.18 and 0.20 (measured 0.184, 0.200 with smooth ring
+    # walls and three search rounds); 0.16 is met (0.163) or, if the frictionless trial is
+    # still looser, that densest trial is reported
     _, rows = porosity_run
     reached = [row["consolidated"]["interior_porosity"] for row in rows]
     assert reached == sorted(reached) and reached[-1] - reached[0] > 0.02
@@ -79,20 +80,21 @@ def test_shear_is_physical(porosity_run):
         assert row["behaviour"] in BEHAVIOURS
         assert row["escaped"] == 0
         assert all(np.isfinite(value) for value in end.values())
-        assert 0.1 < end["tau_over_sigma_lid"] < 3.0        # measured 1.22-1.59
-        assert 0.1 < end["friction_split"] < 3.0            # measured 1.03-1.29
-        # servo lag of a dilating packing at I = 2e-3: mean lid stress +17 % to +24 %
+        # smooth ring walls: measured 0.82-0.88 (1.22-1.59 on the ring with sticky walls)
+        assert 0.1 < end["tau_over_sigma_lid"] < 3.0
+        assert 0.1 < end["friction_split"] < 3.0            # measured 0.82-0.88
+        # servo lag of a dilating packing at I = 2e-3: mean lid stress +17.5 % to +30 %
         assert 0.95 < row["sigma_lid_mean_over_target"] < 1.35
-        # the kc = 8e8 N/m law (Bo = 1.1) dilates at every porosity (measured +7 to +10 %)
+        # the kc = 8e8 N/m law (Bo = 1.1) dilates at every porosity (measured +7.4 to +11 %)
         assert row["measures"]["volumetric_strain_end"] > 0.02
         assert row["behaviour"].endswith("with dilatancy")
         groups = row["dimensionless_groups"]
         assert groups["inertial_number"] == pytest.approx(2e-3, rel=1e-6)
         assert 1.0 < groups["bond_number"] < 1.3
         assert row["band_height"] > 2.0 * row["diameter"]
-    # a resolved erf fit puts the shear zone at the split plane (measured 5.0 and 5.7 d against
-    # the gap at 5.0 d, h_0.9 = 5.0 and 9.7 d); in this cell 9 d high the densest packing's
-    # shear is spread over the cell (h_0.9 = 12.2 d), which the flag says
+    # a resolved erf fit puts the shear zone at the split plane (measured -0.98, +0.29 and
+    # -0.23 d from the gap, h_0.9 = 5.9-7.9 d, all three resolved with the smooth ring walls); a
+    # shear spread over the cell is flagged (band_resolved False) and not held to this
     resolved = [row for row in rows if row["band_resolved"]]
     assert resolved
     for row in resolved:
@@ -114,14 +116,15 @@ def test_behaviour_rules():
 def test_band_files_and_numbers(band_run):
     out, result = band_run
     band, d = result["band"], result["diameter"]
-    # measured: y_c 1.01 +- 0.07 d below the gap, h_sz = 4.6 +- 0.3 d in a cell 12 d high
+    # measured with the smooth ring walls: y_c 0.32 +- 0.14 d below the gap, h_sz = 9.4 +- 0.8 d
+    # in a cell 12 d high (4.6 +- 0.3 d, 1.0 d below, with the particles' law on the walls)
     assert 0.0 < band["centre"] < band["lid_height_min"]
     assert abs(band["centre_over_gap_diameters"]) < 3.0
     assert 2.0 * d < band["height"] < 0.8 * band["lid_height_min"]
     assert 0.0 < band["height_stderr"] < band["height"]
     assert 0.0 < band["centre_stderr"] < 0.5 * d
     assert band["gamma"] == pytest.approx(band["shear_displacement"] / band["height"])
-    assert 0.8 < band["jump_over_ring_velocity"] < 1.2    # measured 0.98
+    assert 0.8 < band["jump_over_ring_velocity"] < 1.2    # measured 0.96
     assert result["escaped"] == 0
     with h5py.File(out / "shear_band.h5") as handle:
         velocity = handle["profile/velocity"][()]

@@ -6,7 +6,6 @@ import json
 import h5py
 import matplotlib.image
 import meshio
-import numpy as np
 import pytest
 
 from studies import yield_locus

@@ -128,6 +128,46 @@ def test_nothing_escapes_and_no_nan(sheared):
     assert 0.9 < reading.lid_height / (2.0 * g.y_gap) < 1.15
 
 
+def test_the_walls_have_their_own_laws():
+    """Default: smooth ring walls and rims (the particles' normal law without adhesion and
+    friction), rough bottom and lid (the particles' law); a wall friction mu_w on request; the
+    scene's JSON keeps the wall laws."""
+    cohesive = table1_preset("cohesive_kc8e8")
+    cell = _cell(model=cohesive, effects=Effects())
+    scene, g = cell.scene, cell.geometry
+    ring = g.lower_walls + g.upper_walls + (g.lower_rim, g.upper_rim)
+    for k in ring:
+        law = scene.walls[k].contact
+        assert law.friction is None and law.normal.f0 == 0.0 and law.normal.kc == 0.0
+        assert law.normal.k1 == scene.contact.normal.k1          # scaled with the particles
+    for k in (g.bottom, g.lid):
+        assert scene.walls[k].contact is None
+    rough = _cell(model=cohesive, effects=Effects(), side_wall_friction=0.3, lid_friction=1.0)
+    for k in ring:
+        assert rough.scene.walls[k].contact.friction.mu_s == 0.3
+    lid = rough.scene.walls[g.lid].contact
+    assert lid.friction.mu_d == 1.0 and lid.normal.f0 == 0.0
+    sticky = _cell(model=cohesive, effects=Effects(), side_wall_friction=None)
+    assert all(sticky.scene.walls[k].contact is None for k in ring)
+    again = Scene.from_json(scene.to_json())
+    assert again.walls[g.upper_walls[0]].contact == scene.walls[g.upper_walls[0]].contact
+
+
+def test_smooth_walls_transmit_no_tangential_force(sheared):
+    """After the shear: the smooth side walls (normal +-x) carry x forces only and the rims
+    (normal +-y) y forces only, exactly, while the rough lid carries a shear force and the
+    side walls push (the test can fail: with the particles' law both would be non-zero)."""
+    scene, g, engine, start, record = sheared
+    engine.advance(1, observe=True)
+    force = engine.state.wall_force
+    for k in g.lower_walls + g.upper_walls:
+        assert force[k, 1] == 0.0
+    for k in (g.lower_rim, g.upper_rim):
+        assert force[k, 0] == 0.0
+    assert abs(force[g.upper_walls[0], 0]) + abs(force[g.upper_walls[1], 0]) > 0.0
+    assert force[g.lid, 0] != 0.0
+
+
 def test_set_drive_holds_and_moves_the_ring():
     cell = _cell()
     scene, g = cell.scene, cell.geometry
@@ -151,6 +191,8 @@ def test_set_drive_holds_and_moves_the_ring():
     (dict(porosity=0.9), "porosity"),
     (dict(inertial=0.0), "inertial"),
     (dict(model="hooke"), "model"),
+    (dict(side_wall_friction=-0.1), "side_wall_friction"),
+    (dict(lid_friction=float("nan")), "lid_friction"),
 ])
 def test_bad_input_names_the_parameter(changes, name):
     with pytest.raises(ParameterError) as info:

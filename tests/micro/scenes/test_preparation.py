@@ -7,7 +7,7 @@ from micro.contact import table1_preset
 from micro.dem.scene import Effects
 from micro.scenes.periodic_shear import shear_record
 from micro.scenes.periodic_shear import with_normal_stress
-from micro.scenes.preparation import porosity_of, prepare_packing
+from micro.scenes.preparation import porosity_of, prepare_packing, search_mu_prep
 from micro.scenes.protocol import peak
 from micro.validation import ParameterError
 
@@ -63,3 +63,22 @@ def test_unreachable_porosity_is_a_clear_error():
     with pytest.raises(ParameterError) as info:
         prepare_packing(table1_preset("hooke"), porosity=0.7, **OPTIONS)
     assert info.value.name == "porosity"
+
+
+def test_each_search_round_interpolates_once_more_between_the_closest_brackets():
+    """A porosity that rises like mu^(1/4) (steep near 0): the first interpolation between the
+    bracketing grid points 0 and 0.1 overshoots 0.17 (eps(0.0444) = 0.1784); the second round
+    interpolates between 0 and that trial and comes closer (0.1758); a met target adds none."""
+    def reached(mu):
+        return 0.16 + 0.04 * mu ** 0.25
+
+    grid = (0.0, 0.1, 0.3, 1.0)
+    one = search_mu_prep(reached, grid, (0.17, 0.2), 0.001)
+    two = search_mu_prep(reached, grid, (0.17, 0.2), 0.001, rounds=2)
+    assert [mu for mu, _ in one[:4]] == list(grid) and len(one) == 5 and len(two) == 6
+    assert two[:5] == one
+    w = (0.17 - 0.16) / (reached(0.1) - 0.16)
+    assert one[4][0] == pytest.approx(0.1 * w, rel=1e-12)
+    first, second = abs(one[4][1] - 0.17), abs(two[5][1] - 0.17)
+    assert second < first
+    assert 0.0 < two[5][0] < one[4][0]
