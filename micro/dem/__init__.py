@@ -9,9 +9,9 @@ servo rules), :mod:`engine` (Engine, run, resume), :mod:`io` (HDF5 run file), :m
 
 from micro.dem.engine import Engine, SimulationDiverged, resume
 from micro.dem.packing import random_packing
-from micro.dem.scene import (AuditWarning, Box, Effects, LeesEdwards, ParticleGroup, Particles,
-                             Scene, Servo, SizeDistribution, Wall)
+from micro.dem.scene import (AuditWarning, Box, Effects, FloatingWalls, LeesEdwards,
+                             ParticleGroup, Particles, Scene, Servo, SizeDistribution, Wall)
 
-__all__ = ["AuditWarning", "Box", "Effects", "Engine", "LeesEdwards", "ParticleGroup",
-           "Particles", "Scene", "Servo", "SimulationDiverged", "SizeDistribution", "Wall",
-           "random_packing", "resume"]
+__all__ = ["AuditWarning", "Box", "Effects", "Engine", "FloatingWalls", "LeesEdwards",
+           "ParticleGroup", "Particles", "Scene", "Servo", "SimulationDiverged",
+           "SizeDistribution", "Wall", "random_packing", "resume"]

@@ -102,6 +102,16 @@ class ServoColumn(IntEnum):
     STRESS = 9      #: servo target stress times L_z for a spanning wall [N/m]: F* = it * L
     INTEGRAL_GAIN = 10  #: g_i of the servo's integral term [-] (0: proportional only)
     INTEGRAL = 11   #: the servo's integral term I [N] (state, checkpointed)
+    GROUP = 12      #: first wall of this wall's floating group, its leader (-1: none)
+    GROUP_DIR_X = 13     #: leader rows: the group's axis e, x component [-]
+    GROUP_DIR_Y = 14     #: leader rows: e, y component [-]
+    GROUP_LOAD = 15      #: leader rows: the load pressing the group against -e [N]
+    GROUP_ALPHA = 16     #: leader rows: the group servo's gain dt / tau [-]
+    GROUP_MAX_SPEED = 17  #: leader rows: its speed limit [m/s]
+    GROUP_FLOOR = 18     #: leader rows: the least travel along e [m] (its support)
+    GROUP_TRAVEL = 19    #: leader rows: the travel along e since the start [m] (state)
+    GROUP_RISE_ONLY = 20  #: leader rows: 1.0 if the group never moves against e, else 0.0
+    GROUP_CEILING = 21   #: leader rows: the most travel along e [m] (inf: none)
 
 
 #: columns of ``State.wall_servo``

@@ -369,6 +369,69 @@ class Servo:
 
 
 @dataclass(frozen=True)
+class FloatingWalls:
+    """Walls that move together along an axis as one massless body held by a force servo: the
+    floating ring of a Jenike cell (ASTM D6128: the upper ring rests on the lower one and is
+    lifted by the powder). Indices ``walls`` into the scene's walls; the first is the group's
+    leader in the kernel's servo table.
+
+    Every step the group moves along the unit ``axis`` e with::
+
+        v_e = (F_e - load) / (k_e tau),   F_e = sum_m F_m . e,   tau = relaxation_contacts t_c,
+
+    F_m the force of the particles on member m [N], ``load`` [N] the force pressing the body
+    against -e (its weight; 0: massless, so the body carries no net force along e on average),
+    k_e the stiffness of the members' contacts along e (the summed branch stiffness of a member
+    whose normal is along e, the contact count times k_t of its law for one whose normal is
+    across e, weighted by cos^2 and sin^2 of the angle) [N/m]; |v_e| <= ``max_speed`` [m/s]
+    (default 1e-3 d / t_c); without contacts the body stays (load 0) or falls at max_speed.
+    The travel along e from the start never goes below ``floor`` [m] (default 0: the body
+    rests on its support and can only be lifted; None: unbounded), and never above
+    ``ceiling`` [m] (default None: unbounded). ``sinks=False`` keeps the
+    body from moving against e at all (it rises and holds): a finite wall has no end caps, so a
+    member that sank back past discs that had moved under its raised end would catch them
+    inside it (measured: a Jenike ring lifted 0.7 d by a dilating packing, sinking back, drove a
+    disc to 95 m/s). The members' velocity components along e are the group's; their other
+    components stay theirs (a drive). The travel is state (checkpointed); a member must not have
+    a :class:`Servo` of its own.
+    """
+
+    walls: tuple
+    axis: tuple[float, float] = (0.0, 1.0)
+    load: float = 0.0
+    relaxation_contacts: float = 2.0
+    max_speed: float | None = None
+    floor: float | None = 0.0
+    sinks: bool = True
+    ceiling: float | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.sinks, bool):
+            raise ParameterError("sinks", self.sinks, "True or False")
+        index = np.asarray(self.walls)
+        if (index.ndim != 1 or index.size == 0 or not np.issubdtype(index.dtype, np.integer)
+                or index.dtype == np.bool_ or index.min() < 0
+                or np.unique(index).size != index.size):
+            raise ParameterError("walls", self.walls, "distinct wall indices >= 0, at least one")
+        object.__setattr__(self, "walls", tuple(int(k) for k in index))
+        e = finite_array("axis", self.axis, ndim=1)
+        if e.shape != (2,) or not np.linalg.norm(e) > 0:
+            raise ParameterError("axis", self.axis, "a non-zero 2-vector")
+        object.__setattr__(self, "axis", tuple(float(c) for c in e / np.linalg.norm(e)))
+        object.__setattr__(self, "load", non_negative("load", self.load))
+        in_range("relaxation_contacts", self.relaxation_contacts, 1.0, 1e9)
+        if self.max_speed is not None:
+            positive("max_speed", self.max_speed)
+        if self.floor is not None:
+            object.__setattr__(self, "floor", finite("floor", self.floor))
+        if self.ceiling is not None:
+            low = -math.inf if self.floor is None else self.floor
+            object.__setattr__(self, "ceiling", finite("ceiling", self.ceiling))
+            if not self.ceiling > low:
+                raise ParameterError("ceiling", self.ceiling, f"> floor = {low:g} m")
+
+
+@dataclass(frozen=True)
 class Wall:
     """A rigid infinite line {x : n . x = offset} [m]; particles live on the side n . x > offset.
 
@@ -697,6 +760,9 @@ class Scene:
         or not) and the conventions of ``contact``; the law between two types is mixed by
         the geometric mean of their parameters (:mod:`micro.dem.mixing`). Default: none (one
         law for all particles).
+    floating : tuple of FloatingWalls
+        Groups of walls that float as one body under a force servo along an axis
+        (:class:`FloatingWalls`); each wall in at most one group, no member with a servo.
     """
 
     particles: Particles
@@ -714,6 +780,7 @@ class Scene:
     name: str = "scene"
     groups: tuple = ()
     type_contacts: tuple = ()
+    floating: tuple = ()
 
     def __post_init__(self):
         if not isinstance(self.particles, Particles):
@@ -761,6 +828,7 @@ class Scene:
             raise ParameterError("gravity", self.gravity, "a 2-vector [m/s^2]")
         object.__setattr__(self, "gravity", tuple(float(c) for c in g))
         object.__setattr__(self, "groups", self._checked_groups())
+        object.__setattr__(self, "floating", self._checked_floating())
         positive("steps_per_contact", self.steps_per_contact)
         if self.steps_per_contact < DEFAULT_STEPS_PER_CONTACT:
             # an explicit, coarser step (e.g. a peer code's t_c / 44): allowed, said, recorded
@@ -788,6 +856,27 @@ class Scene:
                             steps_per_contact=self.steps_per_contact,
                             rotation=eff.rotation, force=self.force_dt)
             object.__setattr__(self, "dt", float(self.dt))
+
+    def _checked_floating(self) -> tuple:
+        """The floating wall groups as a tuple; ParameterError for a non-group, an index beyond
+        the walls, a wall in two groups or a member with a servo."""
+        floating = tuple(self.floating)
+        owner = {}
+        for k, group in enumerate(floating):
+            if not isinstance(group, FloatingWalls):
+                raise ParameterError(f"floating[{k}]", group, "a FloatingWalls instance")
+            for w in group.walls:
+                if w >= len(self.walls):
+                    raise ParameterError(f"floating[{k}].walls", w,
+                                         f"wall indices < {len(self.walls)}")
+                if w in owner:
+                    raise ParameterError(f"floating[{k}].walls", w,
+                                         f"walls of no other group (in floating[{owner[w]}])")
+                if self.walls[w].servo is not None:
+                    raise ParameterError(f"floating[{k}].walls", w,
+                                         "walls without a Servo of their own")
+                owner[w] = k
+        return floating
 
     def _checked_groups(self) -> tuple:
         """The groups as a tuple; ParameterError for a non-group, a repeated name, an index
@@ -1172,7 +1261,12 @@ class Scene:
                    skin=data["skin"], explode_fraction=data["explode_fraction"],
                    name=data["name"], groups=groups,
                    type_contacts=tuple(contact_from_dict(c)
-                                       for c in data.get("type_contacts", ())))
+                                       for c in data.get("type_contacts", ())),
+                   floating=tuple(FloatingWalls(tuple(f["walls"]), tuple(f["axis"]), f["load"],
+                                                f["relaxation_contacts"], f["max_speed"],
+                                                f["floor"], f.get("sinks", True),
+                                                f.get("ceiling"))
+                                  for f in data.get("floating", ())))
 
     def replace(self, **changes) -> "Scene":
         """A copy with some fields changed (re-validated); dt is re-derived unless given."""

@@ -22,9 +22,10 @@ delta_max            (P,) m              slots.history (a normal law with histor
 spring               (P, 2) m            slots.tangential (tangential spring xi)
 rolling_spring       (P, 2) m            slots.rolling
 wall_*               per wall contact    walls present (same history rules)
-wall_servo           (W, 7)              per wall: [servo active, F* N, dt/tau, v_max m/s,
-                                         finite, s_lo m, s_hi m] (columns 4-6: the
-                                         current extent of a finite wall, finite = 1)
+wall_servo           (W, 22)             per wall: [servo active, F* N, dt/tau, v_max m/s,
+                                         finite, s_lo m, s_hi m, ...] (columns 4-6: the
+                                         current extent of a finite wall, finite = 1;
+                                         all columns: micro.dem.layout.ServoColumn)
 ===================  ==================  ===========================================
 
 ``mobility`` comes from the scene's particle groups (:class:`micro.dem.scene.ParticleGroup`),
@@ -148,7 +149,7 @@ class State:
         self.wall_velocity = np.array([w.velocity for w in walls], dtype=float).reshape(nw, 2)
         self.wall_law = scene.wall_law_vectors()
         self.wall_servo = np.zeros((nw, SERVO_SIZE))
-        self.wall_servo[:, [ServoColumn.SPAN_A, ServoColumn.SPAN_B]] = -1.0
+        self.wall_servo[:, [ServoColumn.SPAN_A, ServoColumn.SPAN_B, ServoColumn.GROUP]] = -1.0
         for k, w in enumerate(walls):
             if w.extent is not None:
                 self.wall_servo[k, 4:7] = (1.0, w.extent[0], w.extent[1])
@@ -164,6 +165,17 @@ class State:
                 self.wall_servo[k, ServoColumn.STRESS] = w.servo.stress * p.thickness
                 self.wall_servo[k, ServoColumn.INTEGRAL_GAIN] = (
                     0.25 * alpha if w.servo.integral_gain is None else w.servo.integral_gain)
+        for group in scene.floating:
+            # the first member leads: the group's axis, load, gain, speed limit, floor, travel
+            leader = group.walls[0]
+            t_c = scene.collision_time
+            self.wall_servo[list(group.walls), ServoColumn.GROUP] = leader
+            self.wall_servo[leader, ServoColumn.GROUP_DIR_X:ServoColumn.GROUP_CEILING + 1] = (
+                group.axis[0], group.axis[1], group.load,
+                scene.dt / (group.relaxation_contacts * t_c),
+                group.max_speed or 1e-3 * p.mean_diameter / t_c,
+                -np.inf if group.floor is None else group.floor, 0.0,
+                0.0 if group.sinks else 1.0, np.inf if group.ceiling is None else group.ceiling)
         self.wall_force = np.zeros((nw, 2))
         self.wall_obs = np.zeros((nw, 4))
         self.wall_disp = np.zeros(nw)
@@ -269,10 +281,21 @@ class State:
               "pair_i", "pair_j", "delta_max", "spring", "rolling_spring", "wall_w", "wall_i",
               "wall_delta_max", "wall_spring", "wall_rolling_spring", "wall_offset",
               "wall_velocity", "wall_force", "wall_obs", "wall_disp", "wall_extent",
-              "wall_servo_integral", "box", "scalars", "counters")
-    #: arrays a checkpoint may lack (written since finite walls / the servos' integral terms
-    #: exist; the scene's initial extent and a zero integral are exact for older files)
-    OPTIONAL_ARRAYS = ("wall_extent", "wall_servo_integral")
+              "wall_servo_integral", "wall_group_travel", "box", "scalars", "counters")
+    #: arrays a checkpoint may lack (written since finite walls / the servos' integral terms /
+    #: floating wall groups exist; the scene's initial extent, a zero integral and a zero
+    #: travel are exact for older files)
+    OPTIONAL_ARRAYS = ("wall_extent", "wall_servo_integral", "wall_group_travel")
+
+    @property
+    def wall_group_travel(self) -> np.ndarray:
+        """The travel [m] of each floating wall group along its axis, in its leader's row
+        (0 elsewhere; :class:`micro.dem.scene.FloatingWalls`): a view of ``wall_servo``."""
+        return self.wall_servo[:, ServoColumn.GROUP_TRAVEL]
+
+    @wall_group_travel.setter
+    def wall_group_travel(self, value) -> None:
+        self.wall_servo[:, ServoColumn.GROUP_TRAVEL] = value
 
     @property
     def wall_servo_integral(self) -> np.ndarray:

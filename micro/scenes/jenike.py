@@ -63,8 +63,9 @@ from micro.contact.parameters import ContactModel
 from micro.dem.engine import Engine
 from micro.dem.packing import fit_into_cell, random_packing
 from micro.contact.groups import inertial_number, shear_rate_for, stiffness_number
-from micro.dem.scene import (TIO2_DENSITY, AuditWarning, Box, Effects, Particles, Scene, Servo,
-                             SizeDistribution, Wall, contact_time, kernel_contact_model)
+from micro.dem.scene import (TIO2_DENSITY, AuditWarning, Box, Effects, FloatingWalls, Particles,
+                             Scene, Servo, SizeDistribution, Wall, contact_time,
+                             kernel_contact_model)
 from micro.dem.state import State
 from micro.dem.walls import segment
 from micro.scenes.cell import ShearRecord
@@ -76,6 +77,10 @@ from micro.validation import ParameterError, finite, in_range, positive
 ASTM_HEIGHT_RATIO = 0.37
 #: the smallest ring height [mean diameters] for which a shear plane between rings makes sense
 MIN_RING_DIAMETERS = 3.0
+#: the most a floating upper ring may rise [largest diameters]; its right wall reaches as far
+#: below the split plane and the lower ring's left wall as far above it (skirts), so the split
+#: stays closed at both ends while the ring is lifted
+RING_LIFT_LIMIT = 1.0
 
 
 @dataclass(frozen=True)
@@ -125,7 +130,9 @@ class JenikeGeometry:
 class JenikeReading:
     """One reading of the cell (SI): shear_force F_s [N], tau [Pa], normal_force F_N [N],
     sigma_lid [Pa], lid_height [m], shear_displacement u [m], lower_shear_force [N] (the x force
-    of the particles on the lower ring: -F_s in static balance)."""
+    of the particles on the lower ring: -F_s in static balance), ring_force [N] (the y force of
+    the particles on the upper ring's side walls and rim, up positive) and ring_lift [m] (how far
+    a floating ring has risen; 0 for a fixed one)."""
 
     shear_force: float
     tau: float
@@ -134,6 +141,8 @@ class JenikeReading:
     lid_height: float
     shear_displacement: float
     lower_shear_force: float
+    ring_force: float
+    ring_lift: float
 
 
 def _area_fraction(porosity, area_fraction) -> float:
@@ -146,17 +155,21 @@ def _area_fraction(porosity, area_fraction) -> float:
     return in_range("area_fraction", area_fraction, 0.5, 0.9)
 
 
-def _walls(width, y_gap, y_top, lid_y, drive, servo, rim, side, rough) -> tuple:
+def _walls(width, y_gap, y_top, lid_y, drive, servo, rim, side, rough, skirt=0.0) -> tuple:
     """The eight walls in the index order of :class:`JenikeGeometry` (module docstring): the
     ring walls and rims with the wall law ``side``, the bottom and the lid with ``rough``
-    (:func:`micro.scenes.wall_laws.wall_law`; None: the particles' law)."""
+    (:func:`micro.scenes.wall_laws.wall_law`; None: the particles' law). ``skirt`` [m] extends
+    the upper ring's right wall below the split plane and the lower ring's left wall above it
+    (a floating ring's: they close the split on both sides while the ring is lifted by up to
+    ``skirt``)."""
     below = -2.0 * y_gap
     v = (drive, 0.0)
     return (Wall((0.0, 1.0), 0.0, contact=rough),
-            segment((1.0, 0.0), (0.0, below), (0.0, y_gap), contact=side),
+            segment((1.0, 0.0), (0.0, below), (0.0, y_gap + skirt), contact=side),
             segment((-1.0, 0.0), (width, below), (width, y_gap), contact=side),
             segment((1.0, 0.0), (0.0, y_gap), (0.0, y_top), velocity=v, contact=side),
-            segment((-1.0, 0.0), (width, y_gap), (width, y_top), velocity=v, contact=side),
+            segment((-1.0, 0.0), (width, y_gap - skirt), (width, y_top), velocity=v,
+                    contact=side),
             segment((0.0, -1.0), (0.0, lid_y), (width, lid_y), velocity=v, servo=servo,
                     contact=rough),
             segment((0.0, 1.0), (width, y_gap), (width + rim, y_gap), contact=side),
@@ -172,6 +185,7 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
                 lid_speed: float = 1e-2, max_overlap: float = 1e-2,
                 lid_integral_gain: float | None = 0.0,
                 side_wall_friction: float | None = 0.0, lid_friction: float | None = None,
+                floating_ring: bool = False,
                 name: str = "jenike") -> "JenikeCell":
     """A 2D Jenike cell of ``n_particles`` discs under the lid stress ``sigma`` [Pa].
 
@@ -201,6 +215,19 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     particles' law, which sticks a cohesive packing to the rings), the bottom and the lid are
     rough (``lid_friction=None``: the particles' law, friction and adhesion included; a number
     gives the non-adhesive wall law of that friction coefficient).
+    ``floating_ring``: the upper ring (its side walls and its rim) floats as in ASTM D6128
+    instead of being fixed vertically: one massless body (:class:`micro.dem.scene.FloatingWalls`)
+    that the powder lifts against zero load, with the lid servo's relaxation time and speed
+    limit; it rises and holds (``FloatingWalls(sinks=False)``), by at most RING_LIFT_LIMIT
+    largest diameters; its right wall reaches that far below the split plane and the lower
+    ring's left wall that far above it (skirts). These keep the finite walls (no end caps) from
+    catching discs: without them a ring lifted 0.7-1.1 d by a frictional dilating packing
+    opened the split at both ends, discs left the cell through the gaps, and in 3 of 8 runs one
+    was later caught on the wrong side of a wall end and driven to 84-97 m/s. While the
+    packing dilates the ring carries no net vertical force; at the ceiling, or on a compacting
+    packing, it carries what holds it (readings ``ring_force`` and ``ring_lift``). At u = 0
+    each skirt lies on the other ring's wall, so a disc touching both there feels that wall
+    twice (consolidation only; the skirts part with the drive).
     ``porosity`` eps or ``area_fraction`` phi = 1 - eps (exactly one) sets the packing area;
     the random packing (:func:`micro.dem.packing.random_packing`) is moved into the cell and
     its overlaps relaxed to below ``max_overlap`` d. Returns the :class:`JenikeCell` (scene and
@@ -265,12 +292,22 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     t_c = contact_time(particles, kernel_contact_model(scaled, effects), effects.rotation)
     servo = Servo(sigma, relaxation_contacts=relaxation_contacts, max_speed=lid_speed * d / t_c,
                   integral_gain=lid_integral_gain)
+    lift_limit = RING_LIFT_LIMIT * 2.0 * float(packing.radius.max())
     walls = _walls(width, y_gap, y_top, lid_y, drive, servo, rim=width,
+                   skirt=lift_limit if floating_ring else 0.0,
                    side=wall_law(scaled, side_wall_friction, "side_wall_friction"),
                    rough=wall_law(scaled, lid_friction, "lid_friction"))
+    if not isinstance(floating_ring, bool):
+        raise ParameterError("floating_ring", floating_ring, "True or False")
+    ring = JenikeGeometry.upper_walls + (JenikeGeometry.upper_rim,)    # the wall indices
+    floating = ((FloatingWalls(ring, axis=(0.0, 1.0), load=0.0,
+                               relaxation_contacts=relaxation_contacts,
+                               max_speed=lid_speed * d / t_c, sinks=False,
+                               ceiling=lift_limit),)
+                if floating_ring else ())
     scene = Scene(particles, scaled, Box((-width, -height), (3.0 * width, y_top),
                                          (False, False)),
-                  effects=effects, walls=walls, name=name)
+                  effects=effects, walls=walls, name=name, floating=floating)
     geometry = JenikeGeometry(width=width, lower_height=y_gap, upper_height=height - y_gap,
                               y_gap=y_gap, y_top=y_top, thickness=packing.thickness,
                               diameter=d, drive_velocity=drive, shear_zone_height=zone,
@@ -292,18 +329,22 @@ def jenike_measurements(engine, geometry: JenikeGeometry) -> JenikeReading:
 
     F_s = -sum_{k in upper ring} F_x,k [N], tau = F_s / (W L_z) [Pa];
     F_N = -F_lid . n_lid [N] (compression positive), sigma_lid = F_N / (W L_z) [Pa];
-    lid height = -offset_lid [m] (normal (0, -1)); u = x of the upper-left wall [m]."""
+    lid height = -offset_lid [m] (normal (0, -1)); u = x of the upper-left wall [m]; the ring's
+    y force sum_{k in side walls, rim} F_y,k [N] and lift (the floating group's travel) [m]."""
     s = engine.state
     force = s.wall_force
     shear = -float(sum(force[k, 0] for k in geometry.upper_ring))
     lower = float(sum(force[k, 0] for k in geometry.lower_ring))
     lid = geometry.lid
     normal = -float(force[lid] @ s.wall_normal[lid])
+    ring = geometry.upper_walls + (geometry.upper_rim,)
     return JenikeReading(shear_force=shear, tau=shear / geometry.area, normal_force=normal,
                          sigma_lid=normal / geometry.area,
                          lid_height=-float(s.wall_offset[lid]),
                          shear_displacement=float(s.wall_offset[geometry.upper_walls[0]]),
-                         lower_shear_force=lower)
+                         lower_shear_force=lower,
+                         ring_force=float(sum(force[k, 1] for k in ring)),
+                         ring_lift=float(s.wall_group_travel[geometry.upper_walls[0]]))
 
 
 def drive(engine, geometry: JenikeGeometry, displacement: float, chunk: int):

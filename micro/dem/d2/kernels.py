@@ -9,8 +9,8 @@ bools are frozen; the history arrays of a slot that is off are passed as ``None`
 compiles one cached variant per None pattern), so a disabled effect has no array and no code.
 
 Per step (the evaluation order is fixed): half kick, drift, wrap (periodic / Lees-Edwards),
-rebuild check -> [return to Python for a rebuild] -> pair forces -> wall forces -> half kick ->
-servo update. The kernel returns ``(code, steps_done, particle)`` with code 0 (done),
+rebuild check -> [return to Python for a rebuild] -> pair forces -> wall forces -> wall servos
+and floating wall groups -> half kick -> height servo. The kernel returns ``(code, steps_done, particle)`` with code 0 (done),
 1 (neighbour rebuild needed: positions drifted, forces not computed; call again with phase 1),
 2 (a particle moved more than explode_fraction of its radius in one step, or NaN).
 
@@ -28,9 +28,10 @@ scalars = [time, dt, le_shift_since_rebuild, skin, explode_fraction]; counters =
 obs = [s_xx, s_xy, s_yx, s_yy (sum of f_a l_b, N m, compression positive), elastic energy [J],
 contacts, 0, 0]; record (P, 8) per pair = [f_n, f_tx, f_ty, branch, delta, f_hys, f_rx, f_ry];
 wall_obs (W, 4) = [normal force on wall (compression +) N, sum of branch stiffness N/m,
-contacts, 0]; wrecord (Q, 8) like record; wall_servo (W, 7) = [servo active, F* N,
-alpha = dt / tau, max_speed m/s, finite, s_lo m, s_hi m] (columns 4-6: the current extent of a
-finite wall, advanced by the tangential wall velocity in the kernel). The entries of law, box,
+contacts, 0]; wrecord (Q, 8) like record; wall_servo (W, 22) = [servo active, F* N,
+alpha = dt / tau, max_speed m/s, finite, s_lo m, s_hi m, ...] (columns 4-6: the current extent
+of a finite wall, advanced by the tangential wall velocity in the kernel; the floating groups'
+columns from 12, :class:`micro.dem.layout.ServoColumn`). The entries of law, box,
 scalars and wall_servo are named in :mod:`micro.dem.layout`.
 """
 
@@ -354,6 +355,66 @@ def servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, 
 
 
 @inline
+def floating_update(wall_normal, wall_velocity, wall_servo, wall_force, wall_obs, wall_law,
+                    ntypes, dt):
+    """Floating wall groups (:class:`micro.dem.scene.FloatingWalls`), after the wall forces:
+    per group (leader row g of ``wall_servo``, members m with column GROUP = g)::
+
+        F_e = sum_m F_m . e,   k_e = sum_m [c_m^2 K_m + (1 - c_m^2) N_m k_t,m],   c_m = n_m . e,
+        v_e = alpha (F_e - load) / (k_e dt),   |v_e| <= v_max,   floor <= travel + v_e dt <= ceiling,
+        v_e >= 0 for a group that does not sink (column GROUP_RISE_ONLY),
+
+    with F_m the particles' force on member m [N], K_m its contacts' summed branch stiffness,
+    N_m their number and k_t,m the tangential stiffness of its law (type 0's) [N/m]; without
+    contacts the group stays (load 0) or falls at v_max. Each member's velocity component
+    along e becomes v_e; the travel (column GROUP_TRAVEL of the leader) advances by v_e dt,
+    the motion of the next drift."""
+    n_walls = wall_servo.shape[0]
+    for g in range(n_walls):
+        if wall_servo[g, ServoColumn.GROUP] != g:
+            continue
+        ex = wall_servo[g, ServoColumn.GROUP_DIR_X]
+        ey = wall_servo[g, ServoColumn.GROUP_DIR_Y]
+        push = 0.0
+        stiffness = 0.0
+        for m in range(n_walls):
+            if wall_servo[m, ServoColumn.GROUP] != g:
+                continue
+            push += wall_force[m, 0] * ex + wall_force[m, 1] * ey
+            c = wall_normal[m, 0] * ex + wall_normal[m, 1] * ey
+            stiffness += (c * c * wall_obs[m, 1]
+                          + (1.0 - c * c) * wall_obs[m, 2] * wall_law[m * ntypes, Law.K_T])
+        load = wall_servo[g, ServoColumn.GROUP_LOAD]
+        vmax = wall_servo[g, ServoColumn.GROUP_MAX_SPEED]
+        if stiffness > 0.0:
+            v = wall_servo[g, ServoColumn.GROUP_ALPHA] * (push - load) / (stiffness * dt)
+        elif load > 0.0:
+            v = -vmax
+        else:
+            v = 0.0
+        if v > vmax:
+            v = vmax
+        elif v < -vmax:
+            v = -vmax
+        if v < 0.0 and wall_servo[g, ServoColumn.GROUP_RISE_ONLY] != 0.0:
+            v = 0.0
+        travel = wall_servo[g, ServoColumn.GROUP_TRAVEL]
+        floor = wall_servo[g, ServoColumn.GROUP_FLOOR]
+        if travel + v * dt < floor:
+            v = (floor - travel) / dt
+        ceiling = wall_servo[g, ServoColumn.GROUP_CEILING]
+        if travel + v * dt > ceiling:
+            v = (ceiling - travel) / dt
+        wall_servo[g, ServoColumn.GROUP_TRAVEL] = travel + v * dt
+        for m in range(n_walls):
+            if wall_servo[m, ServoColumn.GROUP] != g:
+                continue
+            ve = wall_velocity[m, 0] * ex + wall_velocity[m, 1] * ey
+            wall_velocity[m, 0] += (v - ve) * ex
+            wall_velocity[m, 1] += (v - ve) * ey
+
+
+@inline
 def control_step(height_servo, step):
     """True when step ``step`` (counted from 0, after its increment) ends a height-control
     interval of the stress-controlled Lees-Edwards cell."""
@@ -545,6 +606,8 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
                                     wall_servo, wall_law, ptype, ntypes, dt, fbuf[0], None,
                                     wall_force, wall_obs, obs, wrecord, observe, NORMAL, SOURCE)
                     servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, dt)
+                    floating_update(wall_normal, wall_velocity, wall_servo, wall_force, wall_obs,
+                                    wall_law, ntypes, dt)
                 fuse = s < nsteps - 1 and not control
                 for t in prange(nt):
                     lo = n * t // nt
@@ -628,6 +691,8 @@ def _make_step(source_version: int, parallel: bool, normal_model: int):
                             force, torque, wall_force, wall_obs, obs, wrecord, observe, NORMAL,
                             SOURCE)
                 servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, dt)
+                floating_update(wall_normal, wall_velocity, wall_servo, wall_force, wall_obs,
+                                wall_law, ntypes, dt)
             counters[0] += 1
             # ---- second half kick (fused with the next step's drift unless last or a
             # height-control step, which strains the cell in between) ----------------------

@@ -168,6 +168,48 @@ def test_smooth_walls_transmit_no_tangential_force(sheared):
     assert force[g.lid, 0] != 0.0
 
 
+@pytest.fixture(scope="module")
+def frictional_rings():
+    """The module's cell with frictional ring walls (mu_w = 0.5), the upper ring fixed and
+    floating: (geometry, {floating: (record, start reading, engine)}), 6 d of travel each."""
+    out = {}
+    for floating in (False, True):
+        cell = _cell(side_wall_friction=0.5, floating_ring=floating)
+        engine = cell.consolidate(cell.engine(), 60_000)
+        start = cell.reading(engine)
+        out[floating] = (cell.travel(engine, 6.0 * cell.diameter), start, engine)
+    return cell.geometry, out
+
+
+def test_the_floating_ring_carries_no_net_vertical_force_on_average(frictional_rings):
+    """Steady window u >= 2 d. The dilating packing drags the fixed ring up through wall
+    friction: mean ring force +1.6 to +18.5 % of the lid force (seeds 2-5, this cell; +6.7 %
+    for seed 2). The floating ring rises instead, by 0.80-0.96 d (its limit is one largest
+    diameter), and carries +0.1 to +1.9 % (seed 2: +0.7 %; single readings scatter by 3-8 %).
+    Asserted: |mean| < 4 % (twice the largest measured) and below the fixed ring's; the lift
+    never negative; every disc still inside the rings (the skirts close the lifted split)."""
+    g, runs = frictional_rings
+    means = {}
+    for floating, (record, start, engine) in runs.items():
+        u = (record["shear_displacement"] - start.shear_displacement) / g.diameter
+        steady = u >= 2.0
+        means[floating] = (record["ring_force"][steady].mean()
+                           / record["normal_force"][steady].mean())
+        lift = record["ring_lift"]
+        if floating:
+            assert lift.min() >= 0.0 and lift.max() > 0.1 * g.diameter
+        else:
+            assert np.all(lift == 0.0)
+        reading = jenike_measurements(engine, g)
+        x, y = engine.state.position.T
+        lower = (y <= g.y_gap + reading.ring_lift) & (x >= 0.0) & (x <= g.width)
+        shift = reading.shear_displacement
+        upper = (y >= g.y_gap) & (x >= shift) & (x <= g.width + shift)
+        assert np.all(lower | upper)
+    assert abs(means[True]) < 0.04
+    assert abs(means[True]) < means[False]
+
+
 def test_set_drive_holds_and_moves_the_ring():
     cell = _cell()
     scene, g = cell.scene, cell.geometry
@@ -193,6 +235,7 @@ def test_set_drive_holds_and_moves_the_ring():
     (dict(model="hooke"), "model"),
     (dict(side_wall_friction=-0.1), "side_wall_friction"),
     (dict(lid_friction=float("nan")), "lid_friction"),
+    (dict(floating_ring=1), "floating_ring"),
 ])
 def test_bad_input_names_the_parameter(changes, name):
     with pytest.raises(ParameterError) as info:
