@@ -199,10 +199,12 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     proportional only; None the critically damped alpha / 4). The integral term removes the
     proportional servo's steady lag behind a dilating packing: kc = 8e8 law, 200 discs,
     I = 2e-3, seeds 2-4, mean lid stress +0.8 to +4.9 % off 300 Pa and -0.9 to +0.3 % off the
-    3 kPa preshear, against +35 % (1142 Pa at 300 Pa, seed 3) proportional only. It is not
-    yet the default: with it the largest overlap of that run grew from <= 0.095 d to 0.18 d,
-    and a 0.04-strain shear of the cell protocol's quick Jenike cell read a negative mean tau
-    (not yet understood).
+    3 kPa preshear, against +35 % (1142 Pa at 300 Pa, seed 3) proportional only (these with
+    the particles' law on the ring walls; with the default smooth walls, seed 2: -0.2 % and
+    +1.9 %, proportional +27 % and 1094 Pa). It is not yet the default: with it the largest
+    overlap of that run grew from <= 0.095 d to 0.18 d (0.125 d with smooth walls), and a
+    0.04-strain shear of the cell protocol's quick Jenike cell read a negative mean tau (not
+    yet understood).
     The default 2 t_c is faster than the engine's 10 t_c: the servo's force lag behind a
     dilatancy rate v_dil is dF / F* = k_wall tau v_dil / F*, which grows like sqrt(kappa_s) I;
     measured on 200 discs (kappa_s = 1e3, mu = 0.5, sigma = 3 kPa) the mean lid stress over

@@ -122,8 +122,8 @@ def test_the_yield_test_protocol_runs_on_a_jenike_cell():
     over the shear-zone height) the preshear reaches a steady state (loose tolerance 10 % for so
     small a cell), the lid servo relaxes the packing to each sigma_sh with the ring at rest, and
     each point fails at a finite tau > 0 below 1.5 tau_pre with its measured lid stress near
-    the target (within 30 %; measured -14 % and -16 %: the small cell's lid servo lags at this
-    rate). The points are the same run serially, on two replica threads (``workers=2``), or
+    the target (within 30 %; measured -23 % and -19 % with the smooth ring walls, -14 % and
+    -16 % with the particles' law on them: the small cell's lid servo lags at this rate). The points are the same run serially, on two replica threads (``workers=2``), or
     from a pickled cell and the state arrays (a process pool's worker)."""
     cell = jenike()
     options = dict(max_strain=1.5, window=0.2, tolerance=0.1, failure_strain=0.2, samples=60)

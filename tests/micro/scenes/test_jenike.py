@@ -76,7 +76,7 @@ def test_scene_builds_and_validates():
 
 def test_consolidation_reaches_sigma_with_the_ring_at_rest(sheared):
     # tolerance 3 %: after 60,000 steps (about 1,000 contact times) at rest the lid stress has
-    # settled (measured 3,001 Pa); instantaneous readings of ~20 lid contacts
+    # settled (measured 3,000 Pa, seeds 2-4); instantaneous readings of ~20 lid contacts
     scene, g, engine, start, record = sheared
     assert start.shear_displacement == 0.0
     assert abs(start.sigma_lid / SIGMA - 1.0) < 0.03
@@ -84,9 +84,9 @@ def test_consolidation_reaches_sigma_with_the_ring_at_rest(sheared):
 
 def test_servo_holds_the_lid_stress_in_steady_shear(sheared):
     # steady window u = 2-6 d (the first ~2 d are the dilatant transient). Tolerance 10 %:
-    # measured -2.4 % on this cell, +1.7 % and +1.4 % with seeds 3 and 4, +1.4 % for 300 discs
-    # at I = 1e-3; means over 1 d of travel scatter by up to +-16 % (about 20 lid contacts),
-    # so only the 4-d mean is held to 10 %
+    # measured +5.6 % on this cell, +4.2 % and -0.1 % with seeds 3 and 4 (smooth ring walls;
+    # -2.4, +1.7 and +1.4 % with the particles' law on them); means over 1 d of travel scatter
+    # by up to +-16 % (about 20 lid contacts), so only the 4-d mean is held to 10 %
     scene, g, engine, start, record = sheared
     u = (record["shear_displacement"] - start.shear_displacement) / g.diameter
     steady = u >= 2.0
@@ -97,9 +97,10 @@ def test_servo_holds_the_lid_stress_in_steady_shear(sheared):
 
 def test_shear_stress_is_frictional(sheared):
     # mu = 0.5, cohesionless, rotation on: a 2D disc packing shears at an effective friction of
-    # about 0.3-0.5 (measured 0.42 here, 0.34-0.40 with other seeds); the physical range
-    # 0.2-0.8 is asserted. The lower ring carries the opposite x force (balance to 10 %, measured
-    # 0.98-1.04: the difference is the discs' inertia)
+    # about 0.3-0.5 (measured 0.348 here, 0.310 and 0.346 with seeds 3, 4, smooth ring walls;
+    # 0.34-0.42 with the particles' law on them); the physical range 0.2-0.8 is asserted. The
+    # lower ring carries the opposite x force (balance to 10 %, measured 0.97-1.03: the
+    # difference is the discs' inertia)
     scene, g, engine, start, record = sheared
     u = (record["shear_displacement"] - start.shear_displacement) / g.diameter
     steady = u >= 2.0

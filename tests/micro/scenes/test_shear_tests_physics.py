@@ -132,18 +132,20 @@ def test_jenike_and_periodic_cells_agree_on_the_steady_friction(jenike_cohesionl
     same cohesionless mu = 0.5 material at 3 kPa and I = 1e-3 against the periodic cell's steady
     mu at I = 1e-3.
 
-    Measured: the split cell reads higher. Jenike 0.406 (this cell, seed 2), 0.341 and 0.391
-    (seeds 3, 4; 200 discs; block standard errors 0.03-0.04 over 0.5 d of travel) and 0.362 for
-    800 discs (W = 46 d), against the periodic 0.266-0.297 (mean 0.284 over four runs): ratios
-    1.20-1.43 to the periodic mean (this pair 0.406 / 0.282 = 1.44). Wall friction on the upper
-    ring does not explain it: the side walls' vertical friction adds 2.5 % to the normal force
-    on the split plane (measured wall forces, seed 2), and the lower ring carries the upper
-    ring's x force to 2.5 %. What is left (not separated here): the band forced between two
-    rigid rings, the rims at the split, and a band still dilating (lid rising by ~0.2 % of H per
-    d of travel after 2 d in the 800-disc cell). The tolerance is the measured ratio 1.32 +- 3 x
-    its scatter 0.12 (Jenike and periodic scatter combined), i.e. 1.0-1.7: the split cell reads
-    at least the wall-free value and less than 1.7 times it. The 25 % agreement one might hope
-    for does not hold in cells of this size."""
+    Measured: the split cell reads higher. With the smooth ring walls (the default since the
+    wall laws): Jenike 0.430 (this cell, seed 2), 0.347 and 0.316 (seeds 3, 4; 200 discs),
+    ratios 1.11-1.52 to the periodic mean (this pair 0.430 / 0.282 = 1.52). With the particles'
+    law (mu = 0.5) on the ring walls, before: 0.406, 0.341, 0.391 (block standard errors
+    0.03-0.04 over 0.5 d of travel) and 0.362 for 800 discs (W = 46 d), ratios 1.20-1.44;
+    the periodic cell gives 0.266-0.297 (mean 0.284 over four runs). So wall friction on the
+    rings does not explain it (as the wall forces had said: the side walls' vertical friction
+    added 2.5 % to the normal force on the split plane). What is left (not separated here): the
+    band forced between two rigid rings, the rims at the split, and a band still dilating (lid
+    rising by ~0.2 % of H per d of travel after 2 d in the 800-disc cell). The tolerance is the
+    ratio 1.32 +- 3 x its scatter 0.12 measured with the walls before (Jenike and periodic
+    scatter combined), i.e. 1.0-1.7, which also covers the smooth-wall ratios: the split cell
+    reads at least the wall-free value and less than 1.7 times it. The 25 % agreement one might
+    hope for does not hold in cells of this size."""
     geometry, start, record = jenike_cohesionless
     u = (record["shear_displacement"] - start.shear_displacement) / geometry.diameter
     steady = u >= 2.0
@@ -235,11 +237,13 @@ def test_cohesive_jenike_far_below_the_preshear_does_not_explode(cohesive_far_be
     """No explosion: finite state, every disc inside its ring and below the lid, the lid below
     twice the filled height H (the ring walls reach 2.5 H), overlaps bounded.
 
-    Measured on this cell (seed 2, I = 2e-3, 3 d at 3 kPa, then 3 d at 300 Pa): lid at 1.19 H
-    after the preshear, at most 1.33 H at 300 Pa (the cohesive block dilates strongly; longer
-    runs, 4 d + 4 d, reached 1.42 H at I = 2e-3 and 1.51 H at I = 1e-3). Largest overlaps
-    3.8 % d (disc-disc) and 6.0 % d (disc-wall) at the end of the preshear, at most 4.3 % and
-    5.2 % d at 300 Pa; 7.1-9.5 % d in the 4 d + 4 d runs. Large but bounded, and not an
+    Measured on this cell (seed 2, I = 2e-3, 3 d at 3 kPa, then 3 d at 300 Pa; smooth ring
+    walls, the default since the wall laws): lid at 1.23 H after the preshear, at most 1.44 H
+    at 300 Pa (the cohesive block dilates strongly; with the particles' law on the ring walls
+    1.19 and 1.33 H, and longer runs, 4 d + 4 d, reached 1.42 H at I = 2e-3 and 1.51 H at
+    I = 1e-3). Largest overlaps 3.3 % d (disc-disc) and 3.4 % d (disc-wall) at the end of the
+    preshear, at most 4.3 % and 3.3 % d at 300 Pa (3.8-6.0 % d with the particles' law on the
+    walls; 7.1-9.5 % d in the 4 d + 4 d runs). Large but bounded, and not an
     instability: contact forces reach 20-45 times sigma d L_z (-23 to +46 measured), on and next
     to the driving upper-left wall, because the drive force of a material with tau ~ 2 sigma_pre
     goes through a ring only H / 2 = 4 d high, and at kappa_s = 1e3 such a force is a few per
@@ -248,7 +252,8 @@ def test_cohesive_jenike_far_below_the_preshear_does_not_explode(cohesive_far_be
     any run; an explosion shows as tens of per cent or NaN.
 
     Physics: cohesion raises tau/sigma at the low stress above its preshear value
-    (tau = c + sigma tan phi): measured 1.42 at 3 kPa and 6.2 at 300 Pa here."""
+    (tau = c + sigma tan phi): measured 1.20 at 3 kPa and 3.2 at 300 Pa here (1.42 and 6.2 with
+    the particles' law on the ring walls)."""
     c = cohesive_far_below
     g, engine, record = c["geometry"], c["engine"], c["record"]
     s = engine.state
@@ -277,10 +282,11 @@ def test_cohesive_jenike_far_below_the_preshear_does_not_explode(cohesive_far_be
 @pytest.mark.slow
 def test_cohesive_jenike_lid_servo_stays_stable_far_below_the_preshear(cohesive_far_below):
     """The lid servo stays stable at a tenth of the preshear stress: it unloads the packing (the
-    mean lid stress over u >= 1 d at 300 Pa lies between 0 and sigma_pre / 2; measured 898 Pa
-    here, 1,129 Pa in a 4 d + 4 d run, 593 Pa at I = 1e-3) and does not oscillate away: the
-    mean over each 1 d of travel stays compressive and below sigma_pre (measured 1,029, 1,295
-    and 496 Pa; 0.5 d means 368-1,573 Pa). Its accuracy is the xfail test below."""
+    mean lid stress over u >= 1 d at 300 Pa lies between 0 and sigma_pre / 2; measured 1,094 Pa
+    here with the smooth ring walls, 898 Pa with the particles' law on them, 1,129 Pa in a
+    4 d + 4 d run, 593 Pa at I = 1e-3) and does not oscillate away: the mean over each 1 d of
+    travel stays compressive and below sigma_pre (measured 1,098, 864 and 1,303 Pa; 0.5 d means
+    610-1,379 Pa). Its accuracy is the xfail test below."""
     c = cohesive_far_below
     g, record = c["geometry"], c["record"]
     travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
@@ -294,10 +300,11 @@ def test_cohesive_jenike_lid_servo_stays_stable_far_below_the_preshear(cohesive_
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
     "the lid servo is proportional only: against a dilating packing it lags by "
-    "k_wall tau v_dil, several times F* at a low target (mean lid stress at 300 Pa: 898 Pa "
-    "here; 1,129 Pa with tau = 2 t_c and 694 Pa with 1 t_c in 4 d + 4 d runs at I = 2e-3, "
-    "593 Pa with 2 t_c at I = 1e-3; +31 % at the 3 kPa preshear); the integral term holds "
-    "it (lid_integral_gain=None, the test below) but is not yet the Jenike cell's default"))
+    "k_wall tau v_dil, several times F* at a low target (mean lid stress at 300 Pa: 1,094 Pa "
+    "here, 898 Pa with the particles' law on the ring walls; 1,129 Pa with tau = 2 t_c and "
+    "694 Pa with 1 t_c in 4 d + 4 d runs at I = 2e-3, 593 Pa with 2 t_c at I = 1e-3; +27 % "
+    "at the 3 kPa preshear); the integral term holds it (lid_integral_gain=None, the test "
+    "below) but is not yet the Jenike cell's default"))
 def test_cohesive_jenike_lid_servo_holds_a_tenth_of_the_preshear(cohesive_far_below):
     """The mean lid stress over u >= 1 d at 300 Pa is within 25 % of the target (the periodic
     cell's height servo holds 300 Pa to 13-25 % with this law)."""
@@ -312,10 +319,12 @@ def test_cohesive_jenike_lid_servo_holds_a_tenth_of_the_preshear(cohesive_far_be
 def test_the_integral_lid_servo_holds_the_preshear_and_a_tenth_of_it(cohesive_far_below_integral):
     """With the integral term the mean lid stress over the last 2 d of the preshear is within
     3 % of 3 kPa and over u >= 1 d at 300 Pa within 10 % of it (the strict xfail above, with
-    the proportional servo, reads 898 Pa). Measured on seeds 2, 3, 4: -0.5, +0.3, -0.9 % at
-    3 kPa and +2.6, +0.8, +4.9 % at 300 Pa; proportional only, seed 3: +35 % and 1142 Pa. Not
-    the default yet: the largest overlap of this run is 0.18 d against <= 0.095 d with the
-    proportional servo (the bound of the no-explosion test above is 0.15 d)."""
+    the proportional servo, reads 1,094 Pa). Measured on seed 2 with the smooth ring walls:
+    -0.2 % at 3 kPa and +1.9 % at 300 Pa (1 d means 292-322 Pa); with the particles' law on the
+    walls, seeds 2, 3, 4: -0.5, +0.3, -0.9 % and +2.6, +0.8, +4.9 %; proportional only, seed
+    3: +35 % and 1142 Pa. Not the default yet: the largest overlap of this run is 0.125 d
+    (disc-wall, end of the preshear; 0.18 d with the particles' law on the walls) against
+    <= 0.043 d with the proportional servo (the bound of the no-explosion test is 0.15 d)."""
     c = cohesive_far_below_integral
     g, record, pre = c["geometry"], c["record"], c["pre"]
     assert np.isfinite(record["sigma_lid"]).all()
