@@ -10,9 +10,10 @@ compiles one cached variant per None pattern), so a disabled effect has no array
 
 Per step (the evaluation order is fixed): half kick, drift, wrap (periodic / Lees-Edwards),
 rebuild check -> [return to Python for a rebuild] -> pair forces -> wall forces -> wall servos
-and floating wall groups -> half kick -> height servo. The kernel returns ``(code, steps_done, particle)`` with code 0 (done),
-1 (neighbour rebuild needed: positions drifted, forces not computed; call again with phase 1),
-2 (a particle moved more than explode_fraction of its radius in one step, or NaN).
+and floating wall groups -> half kick -> height servo. The kernel returns ``(code,
+steps_done, particle)`` with code 0 (done), 1 (neighbour rebuild needed: positions drifted,
+forces not computed; call again with phase 1), 2 (a particle moved more than
+explode_fraction of its radius in one step, or NaN).
 
 Parallel variant (``threads > 1``): the pair list is cut into ``threads`` contiguous chunks,
 each thread accumulates into its own force/torque buffer (race-free; deterministic for a given
@@ -313,6 +314,16 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
 
 
 @inline
+def speed_limited(v, vmax):
+    """v clipped to [-vmax, vmax] [m/s] (a servo's speed limit)."""
+    if v > vmax:
+        return vmax
+    if v < -vmax:
+        return -vmax
+    return v
+
+
+@inline
 def servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, dt):
     """Stress-controlled walls: v_n = alpha (F* - F + I) / (k_wall dt) = (F* - F + I) /
     (k_wall tau), |v_n| <= max_speed, with k_wall the summed branch stiffness of the wall's
@@ -345,10 +356,7 @@ def servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, 
             v = vmax      # no contact: approach at the speed limit
         else:
             v = 0.0
-        if v > vmax:
-            v = vmax
-        elif v < -vmax:
-            v = -vmax
+        v = speed_limited(v, vmax)
         vn = wall_velocity[w, 0] * nx + wall_velocity[w, 1] * ny
         wall_velocity[w, 0] += (v - vn) * nx
         wall_velocity[w, 1] += (v - vn) * ny
@@ -361,7 +369,8 @@ def floating_update(wall_normal, wall_velocity, wall_servo, wall_force, wall_obs
     per group (leader row g of ``wall_servo``, members m with column GROUP = g)::
 
         F_e = sum_m F_m . e,   k_e = sum_m [c_m^2 K_m + (1 - c_m^2) N_m k_t,m],   c_m = n_m . e,
-        v_e = alpha (F_e - load) / (k_e dt),   |v_e| <= v_max,   floor <= travel + v_e dt <= ceiling,
+        v_e = alpha (F_e - load) / (k_e dt),   |v_e| <= v_max,
+        floor <= travel + v_e dt <= ceiling,
         v_e >= 0 for a group that does not sink (column GROUP_RISE_ONLY),
 
     with F_m the particles' force on member m [N], K_m its contacts' summed branch stiffness,
@@ -392,10 +401,7 @@ def floating_update(wall_normal, wall_velocity, wall_servo, wall_force, wall_obs
             v = -vmax
         else:
             v = 0.0
-        if v > vmax:
-            v = vmax
-        elif v < -vmax:
-            v = -vmax
+        v = speed_limited(v, vmax)
         if v < 0.0 and wall_servo[g, ServoColumn.GROUP_RISE_ONLY] != 0.0:
             v = 0.0
         travel = wall_servo[g, ServoColumn.GROUP_TRAVEL]
