@@ -224,8 +224,9 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     largest diameters; its right wall reaches that far below the split plane and the lower
     ring's left wall that far above it (skirts). These keep the finite walls (no end caps) from
     catching discs: without them a ring lifted 0.7-1.1 d by a frictional dilating packing
-    opened the split at both ends, discs left the cell through the gaps, and in 3 of 8 runs one
-    was later caught on the wrong side of a wall end and driven to 84-97 m/s. While the
+    opened the split at both ends and discs left the cell through the gaps; in 3 of 12 runs of
+    three incomplete versions (neither rule, rise-only without skirts, the right skirt only)
+    one was later caught on the wrong side of a wall end and driven to 84-97 m/s. While the
     packing dilates the ring carries no net vertical force; at the ceiling, or on a compacting
     packing, it carries what holds it (readings ``ring_force`` and ``ring_lift``). At u = 0
     each skirt lies on the other ring's wall, so a disc touching both there feels that wall
