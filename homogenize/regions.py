@@ -20,7 +20,10 @@ Rules (used by every region average in this package):
   With this rule the contact stresses of adjacent boxes add up to the
   stress of their union.
 * **Volume** V = measure * L_z in 2D (a 2D "volume" is area times thickness),
-  V = measure in 3D.
+  V = measure in 3D. A box that reaches past the material (a slab across a walled
+  cell, drawn wider than the cell so that every contact of the slab is inside)
+  takes the material's measure instead of its own (``Box(..., filled_measure=A)``):
+  the stress is the force per area of material, not of box.
 """
 from __future__ import annotations
 
@@ -34,10 +37,13 @@ from .snapshot import Snapshot
 
 @dataclass(frozen=True)
 class Box:
-    """Axis-aligned box ``lower <= x <= upper`` [m], 2D or 3D."""
+    """Axis-aligned box ``lower <= x <= upper`` [m], 2D or 3D; ``filled_measure`` [m^2 in 2D,
+    m^3 in 3D], if given, is the measure of the material inside the box (module docstring:
+    a box wider than a walled cell), at most the box's own; None: the box's own."""
 
     lower: tuple
     upper: tuple
+    filled_measure: float | None = None
 
     def __post_init__(self):
         lo = finite_array("lower", self.lower, ndim=1)
@@ -48,6 +54,11 @@ class Box:
             fail("upper", tuple(hi), f"each coordinate > lower = {tuple(lo)}")
         object.__setattr__(self, "lower", tuple(float(x) for x in lo))
         object.__setattr__(self, "upper", tuple(float(x) for x in hi))
+        if self.filled_measure is not None:
+            filled = positive("filled_measure", self.filled_measure)
+            if filled > np.prod(hi - lo):
+                fail("filled_measure", filled, f"<= the box's measure {np.prod(hi - lo):g}")
+            object.__setattr__(self, "filled_measure", filled)
 
     @property
     def dim(self) -> int:
@@ -55,7 +66,9 @@ class Box:
 
     @property
     def measure(self) -> float:
-        """Area [m^2] in 2D, volume [m^3] in 3D."""
+        """Area [m^2] in 2D, volume [m^3] in 3D (of the material, if ``filled_measure``)."""
+        if self.filled_measure is not None:
+            return self.filled_measure
         return float(np.prod(np.subtract(self.upper, self.lower)))
 
     def contains(self, points: np.ndarray) -> np.ndarray:

@@ -350,16 +350,19 @@ def jenike_measurements(engine, geometry: JenikeGeometry) -> JenikeReading:
                          ring_lift=float(s.wall_group_travel[geometry.upper_walls[0]]))
 
 
-def drive(engine, geometry: JenikeGeometry, displacement: float, chunk: int):
+def drive(engine, geometry: JenikeGeometry, displacement: float, chunk: int,
+          observe: bool = False):
     """Drive the upper ring at ``geometry.drive_velocity`` [m/s] until it has travelled a
     further ``displacement`` [m] (u - u_start >= displacement), advancing ``chunk`` steps at a
-    time (unobserved). A generator: yields the :class:`JenikeReading` after each chunk, the
-    last one the first at or past the target; at each yield the engine's state is that of the
-    reading, so the caller may read more of it (e.g. the wall forces) before the next chunk."""
+    time (with ``observe`` the last step of each chunk is observed: the engine's contact
+    records then hold it; observing does not change the trajectory). A generator: yields the
+    :class:`JenikeReading` after each chunk, the last one the first at or past the target; at
+    each yield the engine's state is that of the reading, so the caller may read more of it
+    (e.g. the wall forces) before the next chunk."""
     set_drive(engine, geometry, geometry.drive_velocity)
     start = jenike_measurements(engine, geometry).shear_displacement
     while True:
-        engine.advance(chunk, observe=False)
+        engine.advance(chunk, observe=observe)
         reading = jenike_measurements(engine, geometry)
         yield reading
         if reading.shear_displacement - start >= displacement:

@@ -58,41 +58,48 @@ def _join(records):
 
 
 def split_plane_record(engine, geometry: JenikeGeometry, travel: float,
-                       samples_per_diameter: int = 50) -> dict:
+                       samples_per_diameter: int = 50, reader=None) -> dict:
     """Drive the upper ring for a further ``travel`` [m] (:func:`micro.scenes.jenike.drive`,
     in chunks of max(1, int(d / (v dt) / samples_per_diameter)) steps, i.e. about
     ``samples_per_diameter`` readings per mean diameter d of travel) and read the cell after
     every chunk. Arrays [SI], keys RECORD_COLUMNS: shear_displacement u [m],
     tau = F_s / (W L_z), sigma_lid [Pa], lid_height [m], tau_split, sigma_split and
-    sigma_bottom [Pa] (module docstring), step and time [s]."""
+    sigma_bottom [Pa] (module docstring), step and time [s]. ``reader`` (a function of the
+    engine returning a dict of floats) adds its keys as columns, read at every reading; with
+    a reader the last step of each chunk is observed, so it may read the contact records
+    (the trajectory is the same either way)."""
     positive("travel", travel)
     positive("samples_per_diameter", samples_per_diameter)
     chunk = max(1, int(geometry.diameter / (geometry.drive_velocity * engine.scene.dt)
                        / samples_per_diameter))
     above = list(geometry.upper_walls + (geometry.lid, geometry.lower_rim))
     area = geometry.area
-    rows = []
-    for reading in drive(engine, geometry, travel, chunk):
+    rows, extra = [], []
+    for reading in drive(engine, geometry, travel, chunk, observe=reader is not None):
         force = engine.state.wall_force
         rows.append((reading.shear_displacement, reading.tau, reading.sigma_lid,
                      reading.lid_height, -force[above, 0].sum() / area,
                      force[above, 1].sum() / area, -force[geometry.bottom, 1] / area,
                      engine.state.step, engine.state.time))
-    return {name: np.array(column) for name, column in zip(RECORD_COLUMNS, zip(*rows))}
+        extra.append({} if reader is None else reader(engine))
+    record = {name: np.array(column) for name, column in zip(RECORD_COLUMNS, zip(*rows))}
+    record.update({key: np.array([row[key] for row in extra]) for key in extra[0]})
+    return record
 
 
 def shear_with_window(engine, geometry: JenikeGeometry, travel: float, window: float,
-                      snapshots: int = WINDOW_SNAPSHOTS):
+                      snapshots: int = WINDOW_SNAPSHOTS, reader=None):
     """Shear by ``travel`` [m]; the last ``window`` [m] of it (0 < window <= travel) in
     ``snapshots`` pieces, each ending at its cumulative target, whose particle motion is
     averaged (:class:`MotionWindow`). Returns (record, window) with the
-    :func:`split_plane_record` over the whole travel."""
+    :func:`split_plane_record` over the whole travel (with its ``reader``)."""
     positive("travel", travel)
     in_range("window", window, 0.0, travel, low_open=True)
     snapshots = int(positive("snapshots", snapshots))
     records = []
     if travel > window:
-        records.append(split_plane_record(engine, geometry, travel - window))
+        records.append(split_plane_record(engine, geometry, travel - window,
+                                          reader=reader))
     s = engine.state
     first = np.array(s.position)
     angle = np.array(s.angle[:, 0])
@@ -105,7 +112,7 @@ def shear_with_window(engine, geometry: JenikeGeometry, travel: float, window: f
         remaining = start + k * window / snapshots \
             - jenike_measurements(engine, geometry).shear_displacement
         if remaining > 0.0:
-            records.append(split_plane_record(engine, geometry, remaining))
+            records.append(split_plane_record(engine, geometry, remaining, reader=reader))
         frames.append(np.array(s.position))
         lids.append(jenike_measurements(engine, geometry).lid_height)
     duration = s.time - start_time

@@ -51,7 +51,11 @@ ring's rim without normal load, where cohesive discs open voids). Readings
 sigma_lid = F_N / (W L_z) (:func:`micro.scenes.jenike.jenike_measurements`), the stresses on
 the split plane tau_split = -sum F_x / (W L_z) and sigma_split = sum F_y / (W L_z) over the
 walls that touch discs above it (upper side walls, lid, lower rim; F the force of the discs on a
-wall), the bottom's normal stress and the volumetric strain from the lid height,
+wall), the same stresses inside the packing from the Love-Weber stress of a slab 1 d thick
+across the gap (tau_slab, sigma_slab: :mod:`studies.shear_porosity.slab`; the JSON's
+``split_sigma_slab`` and ``split_sigma_walls`` are the means of sigma_slab and sigma_split over
+the shear, ``slab_over_lid`` the slab's over the lid's), the bottom's normal stress and the
+volumetric strain from the lid height,
 eps_v = (h - h_0) / h_0 (dilation positive; W is constant, so this is the exact change of the
 cell volume).
 
@@ -186,7 +190,8 @@ def main(argv=None):
             results.append(r)
             print(f"{preset} eps {target:.2f}: eps_int {r['consolidated']['interior_porosity']:.3f}"
                   f", sigma_lid {r['sigma_lid_mean']:.0f} Pa, sigma_split "
-                  f"{r['end']['sigma_split']:.0f} Pa, tau end {r['end']['tau']:.0f} Pa, eps_v end "
+                  f"{r['end']['sigma_split']:.0f} Pa (slab {r['end']['sigma_slab']:.0f}), tau end "
+                  f"{r['end']['tau']:.0f} Pa, eps_v end "
                   f"{100 * r['measures']['volumetric_strain_end']:+.1f} %: {r['behaviour']} "
                   f"({r['seconds']:.0f} s)", flush=True)
     out = output_folder(options.out)   # only now: nothing is written if a run fails

@@ -44,6 +44,8 @@ def plot_stress(results, presets, path):
         axes[1].plot(u / d, mean("friction_split"), color=colour, lw=1.6, ls=line)
         axes[2].plot(u / d, mean("sigma_lid") / 1e3, color=colour, lw=1.0, ls=line)
         axes[2].plot(u / d, mean("sigma_split") / 1e3, color=colour, lw=2.2, ls=line)
+        axes[2].plot(u / d, mean("sigma_slab") / 1e3, color=colour, lw=0.8, ls=line,
+                     marker=".", markevery=0.05, ms=3)
     axes[2].axhline(SIGMA / 1e3, color="k", lw=0.8)
     axes[0].set_ylabel("shear stress tau = F_s / (W L_z) [kPa]")
     axes[0].set_title(f"Jenike cell, lid at sigma_N = {SIGMA / 1e3:g} kPa (thin: raw; thick: "
@@ -52,8 +54,8 @@ def plot_stress(results, presets, path):
     axes[1].set_ylabel("tau_split / sigma_split [-]")
     axes[1].set_title("mobilised friction on the split plane (named behaviour)", fontsize=9)
     axes[2].set_ylabel("normal stress [kPa]")
-    axes[2].set_title("thin: lid sigma_lid; thick: split plane sigma_split; black: 3 kPa",
-                      fontsize=9)
+    axes[2].set_title("thin: lid; thick: split plane (walls); dots: slab across the gap; "
+                      "black: 3 kPa", fontsize=8)
     for axis in axes:
         axis.set_xlabel("shear displacement u / d")
     figure.savefig(path, dpi=120)

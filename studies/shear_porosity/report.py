@@ -30,15 +30,16 @@ def write_records(results, path):
 
 def markdown(results) -> str:
     lines = ["| preset | target eps | eps_int (eps_cell) reached | mu_prep | sigma_lid [Pa] "
-             "| sigma_split [Pa] | tau peak / end [Pa] | tau/sigma_lid | tau/sigma split "
-             "| eps_v end [%] | behaviour | y_c - y_gap, h_0.9 [d] |",
+             "| sigma_split walls / slab [Pa] | tau peak / end [Pa] | tau/sigma_lid "
+             "| tau/sigma split | eps_v end [%] | behaviour | y_c - y_gap, h_0.9 [d] |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         c, e = r["consolidated"], r["end"]
         lines.append(
             f"| {r['preset']} | {r['target_porosity']:.2f} | {c['interior_porosity']:.3f} "
             f"({c['cell_porosity']:.3f}) | {r['mu_prep']:.3g} | {r['sigma_lid_mean']:.0f} "
-            f"| {e['sigma_split']:.0f} | {r['tau_peak']:.0f} / {e['tau']:.0f} "
+            f"| {r['split_sigma_walls']:.0f} / {r['split_sigma_slab']:.0f} "
+            f"| {r['tau_peak']:.0f} / {e['tau']:.0f} "
             f"| {e['tau_over_sigma_lid']:.2f} | {e['friction_split']:.2f} "
             f"| {100 * r['measures']['volumetric_strain_end']:+.1f} | {r['behaviour']} "
             f"| {(r['band_centre'] - r['y_gap']) / r['diameter']:+.1f}, "

@@ -13,6 +13,7 @@ import numpy as np
 
 from micro.scenes.jenike_preparation import cell_porosity
 from micro.scenes.jenike_shear import escaped, shear_with_window
+from studies.shear_porosity.slab import slab_stresses
 from studies.shear_porosity.analysis import (SMOOTHING, behaviour, fit_band, interior_porosity,
                                              smoothed)
 from studies.shear_porosity.preparation import (POROSITY_TOLERANCE, SIGMA, Trial,
@@ -42,7 +43,8 @@ def run(preset: str, target: float, trial: Trial, arrays: dict, *, particles: in
                     "lid_height": h0, "sigma_lid": reading.sigma_lid,
                     "coordination": engine.coordination(), "gap_over_height": geometry.y_gap / h0}
     record, motion = shear_with_window(engine, geometry, travel * d,
-                                       min(WINDOW_DIAMETERS, 0.5 * travel) * d)
+                                       min(WINDOW_DIAMETERS, 0.5 * travel) * d,
+                                       reader=lambda e: slab_stresses(e, geometry))
     u = record["shear_displacement"] - reading.shear_displacement
     strain = (record["lid_height"] - h0) / h0
     record.update(displacement=u, volumetric_strain=strain,
@@ -53,7 +55,7 @@ def run(preset: str, target: float, trial: Trial, arrays: dict, *, particles: in
     named = behaviour(u, record["friction_split"], strain, d)
     end = {key: _end_mean(u, record[key]) for key in
            ("tau", "sigma_lid", "tau_split", "sigma_split", "sigma_bottom", "friction_split",
-            "cell_porosity")}
+            "cell_porosity", "tau_slab", "sigma_slab")}
     end["tau_over_sigma_lid"] = _end_mean(u, record["tau"] / record["sigma_lid"])
     return {
         "preset": preset, "target_porosity": target, "mu_prep": trial.mu_prep,
@@ -62,6 +64,11 @@ def run(preset: str, target: float, trial: Trial, arrays: dict, *, particles: in
         "end": end, "tau_peak": float(np.max(smoothed(u, record["tau"], SMOOTHING * d))),
         "sigma_lid_mean": float(record["sigma_lid"].mean()),
         "sigma_lid_mean_over_target": float(record["sigma_lid"].mean() / SIGMA),
+        # the split plane's normal stress inside the packing and from the wall forces, and the
+        # slab's against the lid's, means over the whole shear
+        "split_sigma_slab": float(record["sigma_slab"].mean()),
+        "split_sigma_walls": float(record["sigma_split"].mean()),
+        "slab_over_lid": float(record["sigma_slab"].mean() / record["sigma_lid"].mean()),
         "band_centre": band.centre, "band_centre_stderr": band.centre_stderr,
         "band_height": band.height(0.9), "y_gap": geometry.y_gap,
         "band_resolved": bool(0.0 < band.centre < motion.lid_heights.min()

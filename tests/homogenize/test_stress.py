@@ -81,6 +81,22 @@ def test_wall_contact_term():
     np.testing.assert_allclose(contact_stress(snap, box), [[0, 0], [0, 1e-3 / (4e-6 * LZ)]], rtol=1e-14)
 
 
+def test_filled_measure_is_the_averaging_area():
+    """A box drawn wider than the material (the slab across a walled cell) averages over the
+    material's area: the two discs' stress in a 4 mm x 2 mm box whose material fills 3 mm x
+    2 mm is 4/3 of the box's own average; the measure must fit in the box."""
+    snap = two_discs()
+    box = Box((-1e-3, -1e-3), (3e-3, 1e-3))
+    filled = Box((-1e-3, -1e-3), (3e-3, 1e-3), filled_measure=6e-6)
+    assert filled.measure == 6e-6 and box.measure == pytest.approx(8e-6, rel=1e-15)
+    np.testing.assert_allclose(contact_stress(snap, filled), contact_stress(snap, box) * 4.0 / 3.0,
+                               rtol=1e-14)
+    with pytest.raises(ValueError, match=r"filled_measure = 9e-06.*<= the box's measure 8e-06"):
+        Box((-1e-3, -1e-3), (3e-3, 1e-3), filled_measure=9e-6)
+    with pytest.raises(ValueError, match=r"filled_measure = 0.*> 0"):
+        Box((-1e-3, -1e-3), (3e-3, 1e-3), filled_measure=0.0)
+
+
 def test_kinetic_stress_known_velocities():
     m, u, w = 2e-6, 0.3, 0.1
     pos = [[1e-3, 1e-3], [2e-3, 1e-3], [1e-3, 2e-3], [2e-3, 2e-3], [9e-3, 9e-3]]

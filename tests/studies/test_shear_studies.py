@@ -85,6 +85,10 @@ def test_shear_is_physical(porosity_run):
         assert 0.1 < end["friction_split"] < 3.0            # measured 0.82-0.88
         # servo lag of a dilating packing at I = 2e-3: mean lid stress +17.5 % to +30 %
         assert 0.95 < row["sigma_lid_mean_over_target"] < 1.35
+        # the slab across the gap carries the lid's normal stress (the 2 %; measured
+        # 0.992-1.002 over the shear); the wall reading of the split plane as well
+        assert row["slab_over_lid"] == pytest.approx(1.0, abs=0.02)
+        assert row["split_sigma_slab"] == pytest.approx(row["split_sigma_walls"], rel=0.03)
         # the kc = 8e8 N/m law (Bo = 1.1) dilates at every porosity (measured +7.4 to +11 %)
         assert row["measures"]["volumetric_strain_end"] > 0.02
         assert row["behaviour"].endswith("with dilatancy")
