@@ -3,7 +3,10 @@
 ``python -m studies.fields [--quick] [--out DIR] [--seed S]`` (exit statuses: ``docs/cli.md``)
 
 A 2D Jenike cell (:mod:`micro.scenes.jenike`; Table 1 law kc = 8e8 N/m with f0 = 5 nN, scaled
-to kappa_s = 1e3, I = 1e-3 over a 10 d shear zone) is consolidated at 3 kPa and sheared; over
+to kappa_s = 1e3, I = 1e-3 over a 10 d shear zone; ``--quick`` I = 1e-2) is filled below
+jamming and consolidated at 3 kPa as :mod:`studies.shear_band` does
+(:mod:`micro.scenes.jenike_preparation`: temporary law with mu_prep = MU_PREP, then the real
+law with a fresh contact history, so the fill stores no plastic preload), and sheared; over
 the last part of the shear snapshots of the contacts are taken (``micro.dem.arrays``) and
 coarse-grained (:func:`homogenize.coarse_grain.coarse_grain`, Gaussian kernel cut at 5 w,
 time-averaged over the snapshots) on a grid of spacing d/4: solid fraction, stress (contact +
@@ -27,19 +30,21 @@ from homogenize.fabric import anisotropy
 from homogenize.field_io import write_hdf5, write_vtk
 from homogenize.snapshot import Snapshot
 from micro.cli import integer, run
-from micro.contact import table1_preset
 from micro.dem.arrays import contact_arrays
-from micro.scenes.jenike import jenike_cell, jenike_measurements
+from micro.scenes.jenike import JenikeCell, jenike_measurements
 from studies.runner import headline, output_folder, parser, write_json
+from studies.shear_band import prepared
 
-SIGMA = 3e3
+#: the preparation friction (studies.shear_band's default): interior porosity about 0.17
+MU_PREP = 0.1
 
 
 def sheared_snapshots(particles, seed, snapshots, quick):
-    cell = jenike_cell(particles, model=table1_preset("cohesive_kc8e8"), sigma=SIGMA,
-                       area_fraction=0.82, seed=seed, inertial=1e-2 if quick else 1e-3)
-    geometry = cell.geometry
-    engine = cell.consolidate(cell.engine(), 20_000 if quick else 60_000)
+    """The packing prepared as :func:`studies.shear_band.prepared` does (filled below jamming,
+    consolidated under the temporary law at MU_PREP, the real law with a fresh history),
+    sheared past its peak, then ``snapshots`` snapshots 0.25 d of travel apart."""
+    engine, geometry, _ = prepared(particles, seed, 1e-2 if quick else 1e-3, MU_PREP)
+    cell = JenikeCell(engine.scene, geometry)
     d = geometry.diameter
     cell.travel(engine, (2.0 if quick else 4.0) * d)  # past the peak
     frames = []

@@ -33,17 +33,20 @@ porosity_profile`), both over slabs 1 d high.
 Defaults: 1000 discs (cell about 54 d wide, 19 d high), I = 1e-3, 5 d of travel, window 2 d;
 ``--quick``: 400 discs (34 d x 12 d), I = 2e-3, 2.5 d, window 1.25 d.
 
-Findings (default run, smooth ring walls, mu_prep = 0.1, eps_int = 0.169): the shear zone is
-centred 0.32 +- 0.10 d above the ring gap (y_c = 10.28 d, y_gap = 9.95 d), h_sz = 9.3 +- 0.4 d
-(2.8e-5 m), gamma = 0.54 after s = 5.0 d, U / v = 1.00 (the whole ring motion crosses the
-zone; the lower ring is at rest and the upper ring moves as a block); the zone is dilated
-(slab porosity 0.24-0.35 in it against 0.18-0.25 outside) and its discs spin with the shear
-(omega about Omega / 2: the excess rotation is small and noisy in slabs of about 50 discs).
-With the particles' law on the ring walls (before the wall laws) the same run put the zone
-1.10 +- 0.12 d *below* the gap (h_sz = 9.6 +- 0.5 d, gamma = 0.52): the pushing wall's
-friction dragged the dilating packing down, which the smooth walls remove. In the 400-disc
-quick cell (12 d high) the zone is 9.4 +- 0.8 d high and 0.32 +- 0.14 d below the gap
-(4.6 +- 0.3 d and 1.0 +- 0.1 d below with the particles' law on the walls).
+Findings (default run, smooth ring walls, the PI lid servo, mu_prep = 0.1, eps_int = 0.168):
+the shear zone is centred 0.16 +- 0.07 d below the ring gap (y_c = 9.79 d, y_gap = 9.95 d),
+h_sz = 7.7 +- 0.3 d (2.3e-5 m), gamma = 0.66 after s = 5.0 d, U / v = 0.96 (the whole ring
+motion crosses the zone; the lower ring is at rest and the upper ring moves as a block); the
+zone is dilated (slab porosity 0.26-0.40 in it against 0.18-0.25 outside) and its discs spin
+with the shear (omega about Omega / 2: the excess rotation is small and noisy in slabs of
+about 50 discs). With the proportional lid servo (mean lid stress about +10 % above 3 kPa)
+the zone lay 0.32 +- 0.10 d above the gap, h_sz = 9.3 +- 0.4 d, gamma = 0.54; with the
+particles' law on the ring walls (before the wall laws) 1.10 +- 0.12 d *below* the gap
+(h_sz = 9.6 +- 0.5 d, gamma = 0.52): the pushing wall's friction dragged the dilating packing
+down, which the smooth walls remove. In the 400-disc quick cell (12 d high) the zone is
+10.2 +- 1.2 d high and 1.7 +- 0.3 d below the gap, nearly the whole cell (proportional lid:
+9.4 +- 0.8 d, 0.32 +- 0.14 d below; particles' law on the walls: 4.6 +- 0.3 d, 1.0 +- 0.1 d
+below).
 
 Writes ``shear_band.png`` (profiles and fit), ``shear_band.json`` (band, gamma, porosity,
 scaling record, dimensionless groups), ``shear_band.h5`` (profiles and the shear record); the

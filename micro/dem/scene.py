@@ -348,7 +348,8 @@ class Servo:
 
     ``integral_gain`` g_i adds an integral term against a steady disturbance (a dilating
     packing the proportional servo lags behind by k_wall tau v_dil): per step
-    I <- I + g_i (F* - F) (not while the speed limit caps v_n) and v_n = (F* - F + I) /
+    I <- I + g_i (F* - F) (not while the speed limit caps v_n in the error's direction; while
+    capped the other way it unwinds) and v_n = (F* - F + I) /
     (k_wall tau). With the per-step gain alpha = dt / tau the loop's poles solve
     lambda^2 - (2 - alpha) lambda + 1 - alpha + alpha g_i = 0: critically damped at
     g_i = alpha / 4, which ``integral_gain=None`` chooses; 0 (default) is proportional only.
@@ -539,7 +540,7 @@ class LeesEdwards:
     lambda^2 - (2 - g) lambda + 1 - g + g g_i = 0, stable for 0 < g_i < 1 at g = 0.5 and
     critically damped (a double pole 1 - g/2) at g_i = g / 4, which ``integral_gain=None``
     chooses (0.125 at the default g); it is not integrated while the move is capped
-    (anti-windup). The default ``integral_gain=0`` keeps proportional control, the controller
+    in the error's direction (anti-windup; capped the other way it unwinds). The default ``integral_gain=0`` keeps proportional control, the controller
     the shear-test preparation and protocol were tuned and measured with (docs/dem.md).
     Measured (200 discs, kc = 8e8 law, strain 0.1-0.3 after a 3 kPa preshear, 300 Pa target):
     mean sigma_yy / sigma* = 1.000 +- 0.001 at I = 1e-2 and 0.997 +- 0.001 at I = 1e-3 with

@@ -183,7 +183,7 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
                 density: float = TIO2_DENSITY, height_ratio: float = ASTM_HEIGHT_RATIO,
                 shear_zone_diameters: float = 10.0, relaxation_contacts: float = 2.0,
                 lid_speed: float = 1e-2, max_overlap: float = 1e-2,
-                lid_integral_gain: float | None = 0.0,
+                lid_integral_gain: float | None = None,
                 side_wall_friction: float | None = 0.0, lid_friction: float | None = None,
                 floating_ring: bool = False,
                 name: str = "jenike") -> "JenikeCell":
@@ -195,16 +195,20 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     v = gamma_dot h_s follows from the inertial number ``inertial`` (module docstring); the scene
     is built with the drive on (:meth:`JenikeCell.consolidate` stops it). The lid's servo has
     relaxation time ``relaxation_contacts`` t_c and approach speed ``lid_speed`` d / t_c, and
-    the integral gain ``lid_integral_gain`` (:class:`micro.dem.scene.Servo`: 0, the default,
-    proportional only; None the critically damped alpha / 4). The integral term removes the
+    the integral gain ``lid_integral_gain`` (:class:`micro.dem.scene.Servo`: None, the default,
+    the critically damped alpha / 4; 0 proportional only). The integral term removes the
     proportional servo's steady lag behind a dilating packing: kc = 8e8 law, 200 discs,
-    I = 2e-3, seeds 2-4, mean lid stress +0.8 to +4.9 % off 300 Pa and -0.9 to +0.3 % off the
-    3 kPa preshear, against +35 % (1142 Pa at 300 Pa, seed 3) proportional only (these with
-    the particles' law on the ring walls; with the default smooth walls, seed 2: -0.2 % and
-    +1.9 %, proportional +27 % and 1094 Pa). It is not yet the default: with it the largest
-    overlap of that run grew from <= 0.095 d to 0.18 d (0.125 d with smooth walls), and a
-    0.04-strain shear of the cell protocol's quick Jenike cell read a negative mean tau (not
-    yet understood).
+    I = 2e-3, smooth ring walls, seeds 2-5, mean lid stress over u = 1-3 d of readings -0.3 to
+    +0.4 % off the 3 kPa preshear and -1.1 to +6.1 % off 300 Pa after it (time means over every
+    step, seeds 2 and 3: +0.05 to +0.08 % and +0.7 to +1.1 %), against +25 to +40 % and
+    853-1,329 Pa proportional only. The largest overlaps of those runs (on the driving ring
+    wall) do not depend on the servo: 0.023-0.127 d with it, 0.045-0.120 d without. Its
+    anti-windup lets a wound-up term unwind while the speed limit holds the lid
+    (:func:`micro.dem.d2.kernels.integrates`). Consolidation overshoots a little: +3.6 % at
+    most from a fill below jamming (:mod:`micro.scenes.jenike_preparation`, 250 discs); from a
+    jammed fill (``porosity`` <= 0.18) the first contact's overlaps drive a transient to about
+    2.8 sigma (200 Hooke discs), which a plastic law would store (that fill is preloaded
+    anyway, see the AuditWarning below).
     The default 2 t_c is faster than the engine's 10 t_c: the servo's force lag behind a
     dilatancy rate v_dil is dF / F* = k_wall tau v_dil / F*, which grows like sqrt(kappa_s) I;
     measured on 200 discs (kappa_s = 1e3, mu = 0.5, sigma = 3 kPa) the mean lid stress over

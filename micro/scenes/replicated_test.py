@@ -59,7 +59,8 @@ from scipy import stats
 
 from micro.scenes.cell import Cell, ShearRecord
 from micro.scenes.failure_statistics import window_failure
-from micro.scenes.protocol import CriticalState, critical_state
+from micro.scenes.critical_state import shear_to_critical_state
+from micro.scenes.protocol import CriticalState
 from micro.scenes.series_statistics import trend
 from micro.validation import ParameterError, positive
 
@@ -159,21 +160,15 @@ def preshear_to_critical_state(cell: Cell, *, snapshots: int = 4,
     if not isinstance(snapshots, int) or snapshots < 1:
         raise ParameterError("snapshots", snapshots, "an int >= 1")
     engine = cell.engine()
-    records: list[ShearRecord] = []
-    strain = 0.0
-    while True:
-        records.append(cell.shear(engine, chunk_strain, samples_per_chunk))
-        strain += chunk_strain
-        record = ShearRecord.concatenate(records)
-        state = critical_state(record.strain - record.strain[0], record.tau, record.height,
-                               window=critical_window, min_strain=min_strain,
-                               min_blocks=min_blocks)
-        if state.reached:
-            break
-        if strain >= max_strain:
-            raise ParameterError("max_strain", max_strain,
-                                 f"large enough to reach a critical state ({state.reason} "
-                                 f"after strain {strain:.3g})")
+    records, state, strain = shear_to_critical_state(
+        cell, engine, max_strain=max_strain, chunk_strain=chunk_strain,
+        samples_per_chunk=samples_per_chunk, window=critical_window, min_strain=min_strain,
+        min_blocks=min_blocks)
+    if not state.reached:
+        raise ParameterError("max_strain", max_strain,
+                             f"large enough to reach a critical state ({state.reason} "
+                             f"after strain {strain:.3g})")
+    record = ShearRecord.concatenate(records)
     start = record.strain[-1] - critical_window
     arrays = [engine.state.arrays()]
     for _ in range(snapshots - 1):

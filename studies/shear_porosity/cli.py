@@ -72,13 +72,12 @@ Two features of the cell make tau / sigma_lid misleading, hence the split-plane 
 * F_s includes the upper rim, which drags the lower-ring discs under it (below the split
   plane); tau_split leaves it out.
 
-The lid servo lags a dilating packing (the lag dF / F* = k_wall tau_servo v_dil / F* grows
-with the dilation rate v_dil); the servo's relaxation time is 1 t_c (on 300 discs at
-I = 1e-3, mean lid stress over 3 d of travel: +26 % with 2 t_c, +12 % with 1 t_c, the smallest
-that :class:`micro.dem.scene.Servo` allows) and the mean sigma_lid over the shear is reported
-against 3 kPa:
-+6 to +12 % (kc = 8e8 N/m) and +1 to +8 % (Hooke) at I = 1e-3, +17 to +24 % at the quick
-I = 2e-3.
+The lid servo has an integral term (the Jenike cell's default,
+:func:`micro.scenes.jenike.jenike_cell`), so it does not lag a dilating packing; its relaxation
+time is 1 t_c. The mean sigma_lid over the shear is reported against 3 kPa: -1.5 to +0.2 % in
+the default run, -0.7 to +0.2 % quick (the proportional servo lagged by k_wall tau v_dil:
++6 to +12 % for kc = 8e8 N/m, +1 to +8 % for Hooke at I = 1e-3, +17 to +24 % at the quick
+I = 2e-3).
 
 Behaviour names (stated rules, applied to the mobilised friction tau_split / sigma_split, since
 the normal stress on the plane is not constant; the curve is smoothed by a trailing mean over
@@ -101,15 +100,17 @@ Findings (default run; numbers in the JSON and the README). The kc = 8e8 N/m law
 number |f_pull| / (sigma d L_z) = 1.1) dilates at every porosity, by 8-14 % of the cell height
 over 4 d, still dilating at the end; in the periodic simple-shear cell the same law dilates
 from eps = 0.18 to 0.32 at shear strain 1 (200 discs, I = 2e-3, still rising), so its
-critical-state porosity at 3 kPa lies near 0.3 or above and the dilation is the law's, not the
-cell's. The dense packings (eps_int = 0.163, 0.176) peak and soften, the loose one (0.200) flows
-steadily; the original's compaction of the loose packing is not reproduced with this law. The
-Hooke law (Bo = 0.19) peaks, dilates by 2-5 % and then flows at nearly constant volume, at
-tau_split / sigma_split = 0.29-0.42 (the kc = 8e8 N/m law: 0.72-0.91, cohesion included; its
-linearised yield locus from the periodic cell, c = 0.95 kPa and phi_lin = 33 deg in
-:mod:`studies.yield_locus`, gives 0.97 at 3 kPa). In cells of 250-600 discs
-tau fluctuates by +-30 % over 0.5 d and one seed is one sample: re-chunking the last 2 d of a
-run (bit-level changes) moved tau at the end by up to 5 %; the names are noise-limited.
+critical-state porosity at 3 kPa lies near 0.3 or above
+(:mod:`micro.scenes.critical_state` measures it) and the dilation is the law's, not the
+cell's. The dense packings (eps_int = 0.162, 0.175) peak and soften, the loose one (0.199)
+hardens; the original's compaction of the loose packing is not reproduced with this law. The
+Hooke law (Bo = 0.19) peaks, dilates by 2-6 % and then flows at nearly constant volume, at
+tau_split / sigma_split = 0.39-0.41 (the kc = 8e8 N/m law: 0.96-1.12, cohesion included; its
+linearised yield locus from the periodic cell, c = 1.58 kPa and phi_lin = 20.7 deg in
+:mod:`studies.yield_locus`, gives 0.90 at 3 kPa). The slab across the gap carries the lid's
+normal stress to +0.1 to +1.2 %. In cells of 250-600 discs tau fluctuates by +-30 % over
+0.5 d and one seed is one sample: re-chunking the last 2 d of a run (bit-level changes) moved
+tau at the end by up to 5 %; the names are noise-limited.
 
 Writes ``shear_porosity_tau.png`` (tau, mobilised friction, normal stresses),
 ``shear_porosity_volume.png``, ``shear_porosity_network.png`` (the sheared packings of the first

@@ -56,9 +56,10 @@ def test_porosity_files_open(porosity_run):
 
 
 def test_porosities_as_prepared(porosity_run):
-    # interior porosity within 0.005 of 0.18 and 0.20 (measured 0.184, 0.200 with smooth ring
-    # walls and three search rounds); 0.16 is met (0.163) or, if the frictionless trial is
-    # still looser, that densest trial is reported
+    # interior porosity within 0.005 of 0.18 and 0.20 (measured 0.184, 0.199 with smooth ring
+    # walls, three search rounds and the PI lid servo); 0.16 is met (0.163 with the proportional
+    # lid) or, if no trial is within 0.005, the frictionless one is the closest and reported
+    # (PI lid: 0.154 at mu_prep = 0, 0.152 and 0.166 at 0.021 and 0.042)
     _, rows = porosity_run
     reached = [row["consolidated"]["interior_porosity"] for row in rows]
     assert reached == sorted(reached) and reached[-1] - reached[0] > 0.02
@@ -80,24 +81,26 @@ def test_shear_is_physical(porosity_run):
         assert row["behaviour"] in BEHAVIOURS
         assert row["escaped"] == 0
         assert all(np.isfinite(value) for value in end.values())
-        # smooth ring walls: measured 0.82-0.88 (1.22-1.59 on the ring with sticky walls)
+        # smooth ring walls, PI lid: measured 0.77-0.87 (0.82-0.88 with the proportional lid,
+        # 1.22-1.59 on the ring with sticky walls)
         assert 0.1 < end["tau_over_sigma_lid"] < 3.0
-        assert 0.1 < end["friction_split"] < 3.0            # measured 0.82-0.88
-        # servo lag of a dilating packing at I = 2e-3: mean lid stress +17.5 % to +30 %
-        assert 0.95 < row["sigma_lid_mean_over_target"] < 1.35
+        assert 0.1 < end["friction_split"] < 3.0            # measured 0.77-0.87
+        # the PI lid servo holds the dilating packing: mean lid stress -0.7 to +0.2 % off
+        # 3 kPa (the proportional one lagged by +17.5 to +30 % at this I = 2e-3)
+        assert abs(row["sigma_lid_mean_over_target"] - 1.0) < 0.02
         # the slab across the gap carries the lid's normal stress (the issue's 2 %; measured
-        # 0.992-1.002 over the shear); the wall reading of the split plane as well
+        # 0.997-1.002 over the shear); the wall reading of the split plane as well
         assert row["slab_over_lid"] == pytest.approx(1.0, abs=0.02)
         assert row["split_sigma_slab"] == pytest.approx(row["split_sigma_walls"], rel=0.03)
-        # the kc = 8e8 N/m law (Bo = 1.1) dilates at every porosity (measured +7.4 to +11 %)
+        # the kc = 8e8 N/m law (Bo = 1.1) dilates at every porosity (measured +6.7 to +11.8 %)
         assert row["measures"]["volumetric_strain_end"] > 0.02
         assert row["behaviour"].endswith("with dilatancy")
         groups = row["dimensionless_groups"]
         assert groups["inertial_number"] == pytest.approx(2e-3, rel=1e-6)
         assert 1.0 < groups["bond_number"] < 1.3
         assert row["band_height"] > 2.0 * row["diameter"]
-    # a resolved erf fit puts the shear zone at the split plane (measured -0.98, +0.29 and
-    # -0.23 d from the gap, h_0.9 = 5.9-7.9 d, all three resolved with the smooth ring walls); a
+    # a resolved erf fit puts the shear zone at the split plane (measured -0.47, +0.84 and
+    # -0.25 d from the gap, h_0.9 = 4.2-6.7 d, all three resolved with the smooth ring walls); a
     # shear spread over the cell is flagged (band_resolved False) and not held to this
     resolved = [row for row in rows if row["band_resolved"]]
     assert resolved
@@ -120,15 +123,18 @@ def test_behaviour_rules():
 def test_band_files_and_numbers(band_run):
     out, result = band_run
     band, d = result["band"], result["diameter"]
-    # measured with the smooth ring walls: y_c 0.32 +- 0.14 d below the gap, h_sz = 9.4 +- 0.8 d
-    # in a cell 12 d high (4.6 +- 0.3 d, 1.0 d below, with the particles' law on the walls)
+    # measured with the smooth ring walls and the PI lid servo: y_c 1.69 +- 0.26 d below the
+    # gap, h_sz = 10.2 +- 1.2 d in a cell 12.2 d high (proportional lid, about +20 % above its
+    # target: 0.32 +- 0.14 d below, 9.4 +- 0.8 d; with the particles' law on the walls 4.6 +-
+    # 0.3 d, 1.0 d below). The quick cell is too low for the zone to localise well: the bound
+    # is the study's own "resolved" rule (the zone thinner than the cell)
     assert 0.0 < band["centre"] < band["lid_height_min"]
     assert abs(band["centre_over_gap_diameters"]) < 3.0
-    assert 2.0 * d < band["height"] < 0.8 * band["lid_height_min"]
+    assert 2.0 * d < band["height"] < band["lid_height_min"]
     assert 0.0 < band["height_stderr"] < band["height"]
     assert 0.0 < band["centre_stderr"] < 0.5 * d
     assert band["gamma"] == pytest.approx(band["shear_displacement"] / band["height"])
-    assert 0.8 < band["jump_over_ring_velocity"] < 1.2    # measured 0.96
+    assert 0.8 < band["jump_over_ring_velocity"] < 1.2    # measured 1.13 (0.96 P lid)
     assert result["escaped"] == 0
     with h5py.File(out / "shear_band.h5") as handle:
         velocity = handle["profile/velocity"][()]

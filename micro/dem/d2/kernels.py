@@ -324,13 +324,23 @@ def speed_limited(v, vmax):
 
 
 @inline
+def integrates(trial, limit, error):
+    """Anti-windup of a servo's integral term: integrate the error unless the output ``trial``
+    is at its limit (|trial| >= limit) and the error would push it further (same sign). While
+    capped the integral may still shrink, so a term wound up by a transient (a jammed fill's
+    first contact with the lid) unwinds instead of holding the output at the cap."""
+    return -limit < trial < limit or trial * error < 0.0
+
+
+@inline
 def servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, dt):
-    """Stress-controlled walls: v_n = alpha (F* - F + I) / (k_wall dt) = (F* - F + I) /
-    (k_wall tau), |v_n| <= max_speed, with k_wall the summed branch stiffness of the wall's
-    contacts and the integral I <- I + g_i (F* - F) (g_i = 0: proportional only; not integrated
-    while the speed limit caps v_n); without contacts the wall approaches at max_speed. A
-    spanning wall's target follows its length, F* = (sigma L_z) L with L = -(offset_a +
-    offset_b). Columns of wall_servo: :class:`micro.dem.layout.ServoColumn`."""
+    """Stress-controlled walls: v_n = alpha (F* - F + I) / (k_wall dt) = (F* - F + I) / (k_wall
+    tau), |v_n| <= max_speed, with k_wall the summed branch stiffness of the wall's contacts and
+    the integral I <- I + g_i (F* - F) (g_i = 0: proportional only; not integrated while the
+    speed limit caps v_n in the error's direction, :func:`integrates`); without contacts the
+    wall approaches at max_speed. A spanning wall's target follows its length, F* = (sigma L_z)
+    L with L = -(offset_a + offset_b). Columns of wall_servo:
+    :class:`micro.dem.layout.ServoColumn`."""
     for w in range(wall_servo.shape[0]):
         if wall_servo[w, 0] == 0.0:
             continue
@@ -348,7 +358,7 @@ def servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, 
             if integral_gain > 0.0:
                 trial = wall_servo[w, 2] * (error + wall_servo[w, ServoColumn.INTEGRAL]) / (
                     wall_obs[w, 1] * dt)
-                if -vmax < trial < vmax:
+                if integrates(trial, vmax, error):
                     wall_servo[w, ServoColumn.INTEGRAL] += integral_gain * error
                 error += wall_servo[w, ServoColumn.INTEGRAL]
             v = wall_servo[w, 2] * error / (wall_obs[w, 1] * dt)
@@ -434,7 +444,8 @@ def height_control(height_servo, position, mobility, displacement, obs, box, sca
     step whose contact sums are in ``obs`` (docs/dem.md; :class:`micro.dem.scene.LeesEdwards`)::
 
         sigma_yy = S_yy / (L_x L_y L_z),   e = sigma_yy - sigma*,
-        I <- I + g_i e  (integral action, g_i = 0: proportional only; not while capped),
+        I <- I + g_i e  (integral action, g_i = 0: proportional only; not while capped in
+                         the error's direction, :func:`integrates`),
         d(eps_yy) = (e + I) / M g,   M = max(Z, 1) phi k / (pi L_z),   phi = pi sum r^2 / (L_x L_y)
 
     capped at |d(eps_yy)| <= 0.01 d / L_y; y positions strained affinely about the box bottom,
@@ -456,7 +467,7 @@ def height_control(height_servo, position, mobility, displacement, obs, box, sca
     integral_gain = height_servo[HeightServo.INTEGRAL_GAIN]
     if integral_gain > 0.0:
         trial = (error + scalars[Scalar.HEIGHT_INTEGRAL]) / modulus * gain
-        if -cap < trial < cap:
+        if integrates(trial, cap, error):
             scalars[Scalar.HEIGHT_INTEGRAL] += integral_gain * error
         error += scalars[Scalar.HEIGHT_INTEGRAL]
     strain = error / modulus * gain

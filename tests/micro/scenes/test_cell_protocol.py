@@ -121,10 +121,12 @@ def test_the_yield_test_protocol_runs_on_a_jenike_cell():
     protocol. On the walled cell (91 cohesionless discs, I = 1e-2, strain = ring displacement
     over the shear-zone height) the preshear reaches a steady state (loose tolerance 10 % for so
     small a cell), the lid servo relaxes the packing to each sigma_sh with the ring at rest, and
-    each point fails at a finite tau > 0 below 1.5 tau_pre with its measured lid stress near
-    the target (within 30 %; measured -23 % and -19 % with the smooth ring walls, -14 % and
-    -16 % with the particles' law on them: the small cell's lid servo lags at this rate). The points are the same run serially, on two replica threads (``workers=2``), or
-    from a pickled cell and the state arrays (a process pool's worker)."""
+    each point fails at a finite tau > 0 below 1.5 tau_pre with its measured lid stress near the
+    target (within 30 %; measured -12 % and +7 % with the smooth ring walls and the PI lid
+    servo, -23 % and -19 % proportional only, -14 % and -16 % with the particles' law on the
+    walls: single points of a 91-disc cell). The points are the same run serially, on two
+    replica threads (``workers=2``), or from a pickled cell and the state arrays (a process
+    pool's worker)."""
     cell = jenike()
     options = dict(max_strain=1.5, window=0.2, tolerance=0.1, failure_strain=0.2, samples=60)
     result = yield_test(cell, [1e3, 2e3], **options)

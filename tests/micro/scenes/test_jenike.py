@@ -76,30 +76,32 @@ def test_scene_builds_and_validates():
 
 def test_consolidation_reaches_sigma_with_the_ring_at_rest(sheared):
     # tolerance 3 %: after 60,000 steps (about 1,000 contact times) at rest the lid stress has
-    # settled (measured 3,000 Pa, seeds 2-4); instantaneous readings of ~20 lid contacts
+    # settled (measured 3,000-3,001 Pa, seeds 2-5); instantaneous readings of ~20 lid contacts
     scene, g, engine, start, record = sheared
     assert start.shear_displacement == 0.0
     assert abs(start.sigma_lid / SIGMA - 1.0) < 0.03
 
 
 def test_servo_holds_the_lid_stress_in_steady_shear(sheared):
-    # steady window u = 2-6 d (the first ~2 d are the dilatant transient). Tolerance 10 %:
-    # measured +5.6 % on this cell, +4.2 % and -0.1 % with seeds 3 and 4 (smooth ring walls;
-    # -2.4, +1.7 and +1.4 % with the particles' law on them); means over 1 d of travel scatter
-    # by up to +-16 % (about 20 lid contacts), so only the 4-d mean is held to 10 %
+    # steady window u = 2-6 d (the first ~2 d are the dilatant transient). The PI lid servo
+    # (the default): measured -0.07 % on this cell, -0.90, +0.82 and -0.69 % with seeds 3-5
+    # (means over 1 d of travel -3.1 to +2.9 %); tolerance 2.5 %, three times the scatter of
+    # the 4-d mean over those seeds (0.75 %). Proportional only it lagged: +5.6 % here, +4.2
+    # and -0.1 % with seeds 3, 4
     scene, g, engine, start, record = sheared
     u = (record["shear_displacement"] - start.shear_displacement) / g.diameter
     steady = u >= 2.0
     assert steady.sum() > 100
     sigma = record["sigma_lid"][steady].mean()
-    assert abs(sigma / SIGMA - 1.0) < 0.10
+    assert abs(sigma / SIGMA - 1.0) < 0.025
 
 
 def test_shear_stress_is_frictional(sheared):
     # mu = 0.5, cohesionless, rotation on: a 2D disc packing shears at an effective friction of
-    # about 0.3-0.5 (measured 0.348 here, 0.310 and 0.346 with seeds 3, 4, smooth ring walls;
-    # 0.34-0.42 with the particles' law on them); the physical range 0.2-0.8 is asserted. The
-    # lower ring carries the opposite x force (balance to 10 %, measured 0.97-1.03: the
+    # about 0.3-0.5 (measured 0.330 here, 0.378, 0.275 and 0.301 with seeds 3-5, smooth ring
+    # walls, PI lid; 0.34-0.42 with the particles' law on them); the physical range 0.2-0.8 is
+    # asserted. The lower ring carries the opposite x force (balance to 10 %, measured
+    # 0.94-1.01: the
     # difference is the discs' inertia)
     scene, g, engine, start, record = sheared
     u = (record["shear_displacement"] - start.shear_displacement) / g.diameter
@@ -184,11 +186,14 @@ def frictional_rings():
 
 def test_the_floating_ring_carries_no_net_vertical_force_on_average(frictional_rings):
     """Steady window u >= 2 d. The dilating packing drags the fixed ring up through wall
-    friction: mean ring force +1.6 to +18.5 % of the lid force (seeds 2-5, this cell; +6.7 %
-    for seed 2). The floating ring rises instead, by 0.80-0.96 d (its limit is one largest
-    diameter), and carries +0.1 to +1.9 % (seed 2: +0.7 %; single readings scatter by 3-8 %).
-    Asserted: |mean| < 4 % (twice the largest measured) and below the fixed ring's; the lift
-    never negative; every disc still inside the rings (the skirts close the lifted split)."""
+    friction: mean ring force +3.7, +9.6, +4.8 and +5.8 % of the lid force (seeds 2-5, this
+    cell, PI lid servo; +1.6 to +18.5 % with the proportional one). The floating ring rises
+    instead, by 0.86-1.14 d (its limit is one largest diameter, 1.17 d), and carries +2.2,
+    +0.95, +3.3 and +0.05 %: near the limit (seeds 2 and 4, lift 1.06 and 1.14 d) the ceiling
+    holds part of it (proportional lid, which pressed the packing harder: +0.1 to +1.9 %, lift
+    0.80-0.96 d; single readings scatter by 3-8 %). Asserted: |mean| < 4 % (1.2 times the
+    largest measured) and below the fixed ring's; the lift never negative; every disc still
+    inside the rings (the skirts close the lifted split)."""
     g, runs = frictional_rings
     means = {}
     for floating, (record, start, engine) in runs.items():

@@ -18,6 +18,7 @@ import pytest
 
 from micro.contact import table1_preset
 from micro.dem.engine import Engine
+from micro.dem.layout import ServoColumn
 from micro.dem.scene import Effects
 from micro.scenes.jenike import jenike_cell, jenike_measurements
 from micro.scenes.periodic_shear import periodic_shear_cell, shear_record, with_normal_stress
@@ -197,39 +198,65 @@ PRESHEAR_TRAVEL = 3.0             # d at sigma_pre
 LOW_TRAVEL = 3.0                  # d at sigma_pre / 10
 
 
+def _integral(engine, geometry):
+    """(I [N], step) of the lid servo's integral term and the engine's step count."""
+    return float(engine.state.wall_servo[geometry.lid, ServoColumn.INTEGRAL]), engine.state.step
+
+
+def _time_mean_error(start, end, engine, geometry, stress):
+    """The lid servo's time-mean force error over every step between two :func:`_integral`
+    readings, relative to its target F* = ``stress`` W L_z then: the integral term adds
+    g_i (F* - F) at each step
+    (docs/dem.md; the speed limit held none of these runs in the error's direction, since
+    the mean over every 10th step agreed with it to 1e-4), so mean(F* - F) / F* =
+    (I_end - I_start) / (g_i N F*) exactly; the sampled readings only estimate it."""
+    (i0, n0), (i1, n1) = start, end
+    gain = engine.state.wall_servo[geometry.lid, ServoColumn.INTEGRAL_GAIN]
+    return (i1 - i0) / (gain * (n1 - n0) * stress * geometry.area)
+
+
 def _far_below(lid_integral_gain):
     """kc = 8e8 N/m preset (f0 = 5 nN, all effects on), 200 discs at I = 2e-3: consolidated and
     presheared at 3 kPa, lid stress cut to 300 Pa, 20,000 steps (~400 t_c) at rest, sheared.
     I = 2e-3 as in test_jenike.py: cheaper and harder on the servo than 1e-3 (its lag grows
-    with the dilation rate)."""
+    with the dilation rate). The servo's integral term is read after 1 d of preshear, at its
+    end, after 1 d at 300 Pa and at the end (``integrals``)."""
     cell = jenike_cell(JENIKE_N, model=table1_preset("cohesive_kc8e8"), sigma=SIGMA,
                        porosity=0.18, seed=2, inertial=2e-3, kappa_s=1e3,
                        lid_integral_gain=lid_integral_gain)
     geometry = cell.geometry
     engine = cell.consolidate(cell.engine(), 60_000)
-    pre = cell.travel(engine, PRESHEAR_TRAVEL * geometry.diameter)
+    first = cell.travel(engine, 1.0 * geometry.diameter)
+    integrals = [_integral(engine, geometry)]
+    rest = cell.travel(engine, (PRESHEAR_TRAVEL - 1.0) * geometry.diameter)
+    pre = {key: np.concatenate([first[key], rest[key]]) for key in first}
+    integrals.append(_integral(engine, geometry))
     pre_overlaps = largest_overlaps(engine)
     low = cell.consolidate(cell.with_normal_stress(engine, COHESIVE_LOW), 20_000)
     relaxed = cell.reading(low)
     records, overlaps = [], []
-    for _ in range(int(2 * LOW_TRAVEL)):
+    for k in range(int(2 * LOW_TRAVEL)):
         records.append(cell.travel(low, 0.5 * geometry.diameter))
         overlaps.append(largest_overlaps(low))
+        if k == 1:
+            integrals.append(_integral(low, geometry))
+    integrals.append(_integral(low, geometry))
     record = {key: np.concatenate([r[key] for r in records]) for key in records[0]}
     return {"geometry": geometry, "pre": pre, "pre_overlaps": pre_overlaps, "engine": low,
-            "relaxed": relaxed, "record": record, "overlaps": np.array(overlaps)}
+            "relaxed": relaxed, "record": record, "overlaps": np.array(overlaps),
+            "integrals": integrals}
 
 
 @pytest.fixture(scope="module")
 def cohesive_far_below():
-    """The run of :func:`_far_below` with the Jenike cell's default, proportional lid servo."""
-    return _far_below(0.0)
+    """The run of :func:`_far_below` with the Jenike cell's default lid servo (PI)."""
+    return _far_below(None)
 
 
 @pytest.fixture(scope="module")
-def cohesive_far_below_integral():
-    """The same run with the lid servo's integral term (``lid_integral_gain=None``)."""
-    return _far_below(None)
+def cohesive_far_below_proportional():
+    """The same run with the lid servo proportional only (``lid_integral_gain=0``)."""
+    return _far_below(0.0)
 
 
 @pytest.mark.slow
@@ -238,22 +265,23 @@ def test_cohesive_jenike_far_below_the_preshear_does_not_explode(cohesive_far_be
     twice the filled height H (the ring walls reach 2.5 H), overlaps bounded.
 
     Measured on this cell (seed 2, I = 2e-3, 3 d at 3 kPa, then 3 d at 300 Pa; smooth ring
-    walls, the default since the wall laws): lid at 1.23 H after the preshear, at most 1.44 H
-    at 300 Pa (the cohesive block dilates strongly; with the particles' law on the ring walls
-    1.19 and 1.33 H, and longer runs, 4 d + 4 d, reached 1.42 H at I = 2e-3 and 1.51 H at
-    I = 1e-3). Largest overlaps 3.3 % d (disc-disc) and 3.4 % d (disc-wall) at the end of the
-    preshear, at most 4.3 % and 3.3 % d at 300 Pa (3.8-6.0 % d with the particles' law on the
-    walls; 7.1-9.5 % d in the 4 d + 4 d runs). Large but bounded, and not an
-    instability: contact forces reach 20-45 times sigma d L_z (-23 to +46 measured), on and next
-    to the driving upper-left wall, because the drive force of a material with tau ~ 2 sigma_pre
-    goes through a ring only H / 2 = 4 d high, and at kappa_s = 1e3 such a force is a few per
-    cent of d of overlap (the periodic cell with the same law, stress and kappa_s has no such
-    wall and stays at 1.0-1.4 % d). The bound 0.15 d is 1.6 times the largest value measured in
-    any run; an explosion shows as tens of per cent or NaN.
+    walls; the PI lid servo): lid at 1.26 H after the preshear, at most 1.68 H at 300 Pa
+    (proportional servo, whose lid runs 3 times the target there: 1.23 and 1.43 H). Largest
+    overlaps 0.043 d (disc-disc) and 0.122 d (disc-wall) at the end of the preshear, at most
+    0.050 and 0.108 d at 300 Pa (proportional: 0.033, 0.034, 0.054, 0.036 d). Large but bounded,
+    and not an instability, nor the lid servo's doing: the largest disc-wall overlap sits on the
+    driving upper-left ring wall (seeds 2-5, every 0.5 d of travel: 0.12, 0.045, 0.052, 0.088 d
+    with the proportional servo, 0.123, 0.127, 0.072, 0.023 d with the PI servo), where the
+    drive force of a material with tau ~ 2 sigma_pre goes through a ring only H / 2 = 4 d high
+    and the plastic wall contact (the particles' normal law) flattens; at kappa_s = 1e3 such
+    forces are a few per cent of d of elastic overlap (the periodic cell with the same law,
+    stress and kappa_s has no such wall and stays at 1.0-1.4 % d). The bound 0.15 d is 1.2 times
+    the largest value measured in any of these runs; an explosion shows as tens of per cent or
+    NaN.
 
     Physics: cohesion raises tau/sigma at the low stress above its preshear value
-    (tau = c + sigma tan phi): measured 1.20 at 3 kPa and 3.2 at 300 Pa here (1.42 and 6.2 with
-    the particles' law on the ring walls)."""
+    (tau = c + sigma tan phi): measured 1.34 at 3 kPa and 5.40 at 300 Pa here (proportional:
+    1.21 and 3.25)."""
     c = cohesive_far_below
     g, engine, record = c["geometry"], c["engine"], c["record"]
     s = engine.state
@@ -281,55 +309,48 @@ def test_cohesive_jenike_far_below_the_preshear_does_not_explode(cohesive_far_be
 
 @pytest.mark.slow
 def test_cohesive_jenike_lid_servo_stays_stable_far_below_the_preshear(cohesive_far_below):
-    """The lid servo stays stable at a tenth of the preshear stress: it unloads the packing (the
-    mean lid stress over u >= 1 d at 300 Pa lies between 0 and sigma_pre / 2; measured 1,094 Pa
-    here with the smooth ring walls, 898 Pa with the particles' law on them, 1,129 Pa in a
-    4 d + 4 d run, 593 Pa at I = 1e-3) and does not oscillate away: the mean over each 1 d of
-    travel stays compressive and below sigma_pre (measured 1,098, 864 and 1,303 Pa; 0.5 d means
-    610-1,379 Pa). Its accuracy is the xfail test below."""
+    """The lid servo stays stable at a tenth of the preshear stress: the mean over each 1 d of
+    travel stays compressive and below sigma_pre / 2 (measured 314, 310 and 307 Pa here; the
+    proportional servo's 1,222, 906 and 892 Pa)."""
     c = cohesive_far_below
     g, record = c["geometry"], c["record"]
     travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
-    late = travel >= 1.0
-    assert 0.0 < record["sigma_lid"][late].mean() < 0.5 * SIGMA
     for start in np.arange(0.0, LOW_TRAVEL - 0.5, 1.0):
         window = (travel >= start) & (travel < start + 1.0)
-        assert 0.0 < record["sigma_lid"][window].mean() < SIGMA, start
+        assert 0.0 < record["sigma_lid"][window].mean() < 0.5 * SIGMA, start
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "the lid servo is proportional only: against a dilating packing it lags by "
-    "k_wall tau v_dil, several times F* at a low target (mean lid stress at 300 Pa: 1,094 Pa "
-    "here, 898 Pa with the particles' law on the ring walls; 1,129 Pa with tau = 2 t_c and "
-    "694 Pa with 1 t_c in 4 d + 4 d runs at I = 2e-3, 593 Pa with 2 t_c at I = 1e-3; +27 % "
-    "at the 3 kPa preshear); the integral term holds it (lid_integral_gain=None, the test "
-    "below) but is not yet the Jenike cell's default"))
-def test_cohesive_jenike_lid_servo_holds_a_tenth_of_the_preshear(cohesive_far_below):
-    """The mean lid stress over u >= 1 d at 300 Pa is within 25 % of the target (the periodic
-    cell's height servo holds 300 Pa to 13-25 % with this law)."""
+def test_the_lid_servo_holds_the_preshear_and_a_tenth_of_it(cohesive_far_below):
+    """The PI lid servo (the default) holds 3 kPa and 300 Pa in steady shear of this dilating
+    cohesive packing. Time means over every step (from the integral term,
+    :func:`_time_mean_error`): within 1 % at 3 kPa (last 2 d of the preshear) and 2 % at 300 Pa
+    (u >= 1 d). Measured on seeds 2 and 3 over 2 d of travel, the lid's mean stress above the
+    target: 3 kPa +0.08, +0.05 %; 300 Pa +0.72, +1.14 % (the rest is the integral's lag behind a
+    dilation rate that still changes: I = -6 and -14 F* there, the proportional servo's lag);
+    +0.12 % and -0.69 % here. The sampled readings (50 per d) only estimate these means: over
+    seeds 2-5 -0.3 to +0.4 % at 3 kPa and -1.1 to +6.1 % at 300 Pa (the lid force of ~20
+    contacts swings by tens of per cent), held to 3 % and 10 %."""
     c = cohesive_far_below
-    g, record = c["geometry"], c["record"]
-    travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
-    late = travel >= 1.0
-    assert record["sigma_lid"][late].mean() == pytest.approx(COHESIVE_LOW, rel=0.25)
-
-
-@pytest.mark.slow
-def test_the_integral_lid_servo_holds_the_preshear_and_a_tenth_of_it(cohesive_far_below_integral):
-    """With the integral term the mean lid stress over the last 2 d of the preshear is within
-    3 % of 3 kPa and over u >= 1 d at 300 Pa within 10 % of it (the strict xfail above, with
-    the proportional servo, reads 1,094 Pa). Measured on seed 2 with the smooth ring walls:
-    -0.2 % at 3 kPa and +1.9 % at 300 Pa (1 d means 292-322 Pa); with the particles' law on the
-    walls, seeds 2, 3, 4: -0.5, +0.3, -0.9 % and +2.6, +0.8, +4.9 %; proportional only, seed
-    3: +35 % and 1142 Pa. Not the default yet: the largest overlap of this run is 0.125 d
-    (disc-wall, end of the preshear; 0.18 d with the particles' law on the walls) against
-    <= 0.043 d with the proportional servo (the bound of the no-explosion test is 0.15 d)."""
-    c = cohesive_far_below_integral
-    g, record, pre = c["geometry"], c["record"], c["pre"]
-    assert np.isfinite(record["sigma_lid"]).all()
-    assert np.isfinite(c["engine"].state.position).all()
+    g, record, pre, (i1, i2, i3, i4) = c["geometry"], c["record"], c["pre"], c["integrals"]
+    engine = c["engine"]
+    assert abs(_time_mean_error(i1, i2, engine, g, SIGMA)) < 0.01
+    assert abs(_time_mean_error(i3, i4, engine, g, COHESIVE_LOW)) < 0.02
     late_pre = pre["shear_displacement"] >= (PRESHEAR_TRAVEL - 2.0) * g.diameter
     assert pre["sigma_lid"][late_pre].mean() == pytest.approx(SIGMA, rel=0.03)
     travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
     assert record["sigma_lid"][travel >= 1.0].mean() == pytest.approx(COHESIVE_LOW, rel=0.10)
+
+
+@pytest.mark.slow
+def test_the_proportional_lid_servo_lags_the_dilating_packing(cohesive_far_below_proportional):
+    """Why the integral term is the default: proportional only, the lid lags the dilating packing
+    by k_wall tau v_dil, several times F* at a low target. Mean lid stress over seeds 2-5
+    (readings, u = 1-3 d): +25 to +40 % at 3 kPa and 853-1,329 Pa at 300 Pa (+26.8 % and 910 Pa
+    here), so at least +10 % and twice the target are asserted."""
+    c = cohesive_far_below_proportional
+    g, record, pre = c["geometry"], c["record"], c["pre"]
+    late_pre = pre["shear_displacement"] >= (PRESHEAR_TRAVEL - 2.0) * g.diameter
+    assert pre["sigma_lid"][late_pre].mean() > 1.1 * SIGMA
+    travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
+    assert record["sigma_lid"][travel >= 1.0].mean() > 2.0 * COHESIVE_LOW
