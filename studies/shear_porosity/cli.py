@@ -1,12 +1,12 @@
 """Study: Jenike-cell shear of packings at three porosities (the original study's Figure 4).
 
 ``python -m studies.shear_porosity [--quick] [--out DIR] [--particles N] [--travel T]
-[--inertial I] [--presets NAME ...] [--seed S]`` (options, ranges and exit statuses: ``--help``
-and ``docs/cli.md``)
+[--inertial I] [--laws NAME ...] [--seeds K] [--seed S]`` (options, ranges and exit statuses:
+``--help`` and ``docs/cli.md``; ``--presets`` is an alias of ``--laws``)
 
 Three packings, 2D porosity eps = 0.16, 0.18, 0.20, are consolidated in the 2D Jenike cell
 (:mod:`micro.scenes.jenike`) under the lid stress sigma_N = 3 kPa and sheared at that lid stress
-with the Table 1 laws named by ``--presets`` (default "cohesive_kc8e8" and "hooke", i.e.
+with the Table 1 laws named by ``--laws`` (default "cohesive_kc8e8" and "hooke", i.e.
 Hooke + f0; ``--quick``: "cohesive_kc8e8" only), f0 = 5 nN, mu = 0.5. Stiffnesses are scaled
 to kappa_s = k1 / (sigma L_z) = 1e3 and the drive set by the inertial number I (docs/physics.md
 section 7; the scaling record and the dimensionless groups are written). Defaults: 600 discs (cell about
@@ -32,6 +32,19 @@ contact force sigma d L_z (median; 28 times at most); the plastic law stores the
 and its pull-off force (1 + kappa) f0 + kappa k1 delta_max (kappa = 0.8 for kc = 8e8 N/m) grows
 with them, so such a packing is preconsolidated at about 20 kPa by its own fill. That was behind
 the earlier draft's tau of up to 22 kPa at 3.4 kPa.
+
+Seeds and states (``results.json``): each state (law, target porosity) is run from ``--seeds``
+packings (seeds S, S + 1, ...; default 3, quick 1), each prepared by its own mu_prep search;
+:mod:`studies.shear_porosity.ensemble` pools them: per law and state the means over the seeds
+of porosity_interior, porosity_cell, lid_stress_mean and lid_stress_error (relative to
+lid_stress_target), split_sigma_slab and split_sigma_walls, tau_peak (the mean tau over a
+fixed early window of the travel), tau_residual (over the last quarter), their peak_ratio and
+the volumetric strain at the end, with Student-t intervals over the seeds (``*_ci``), and the
+behaviour named from the intervals (the ensemble module's rules). Each law's critical-state
+porosity eps_cs at 3 kPa is measured on the periodic cell
+(:mod:`studies.shear_porosity.critical`: 2,000 discs, quick 200) and every state's
+psi = porosity_interior - eps_cs is reported (negative: denser than critical). The per-run
+names below (one seed each) stay in ``shear_porosity.json``.
 
 Porosity: the target is the interior porosity eps_int = 1 - A_solid / A_window of the window
 2 d inside the bottom, the lid and both side walls (discs counted by centre along x, their
@@ -112,12 +125,14 @@ normal stress to +0.1 to +1.2 %. In cells of 250-600 discs tau fluctuates by +-3
 0.5 d and one seed is one sample: re-chunking the last 2 d of a run (bit-level changes) moved
 tau at the end by up to 5 %; the names are noise-limited.
 
-Writes ``shear_porosity_tau.png`` (tau, mobilised friction, normal stresses),
-``shear_porosity_volume.png``, ``shear_porosity_network.png`` (the sheared packings of the first
-preset with their contact-force networks and shear zones), ``shear_porosity.h5`` (shear
-records), ``shear_porosity.json`` (results, scaling, dimensionless groups, preparation trials)
-and the sheared packings as VTK (``shear_porosity_<preset>_eps<target>_*.vtu``); the last
-printed line is a JSON headline.
+Writes ``results.json`` (per law and state, above), ``shear_porosity_tau.png`` (tau,
+mobilised friction, normal stresses; first seed), ``shear_porosity_volume.png``,
+``shear_porosity_network.png`` (the sheared packings of the first law and seed with their
+contact-force networks and shear zones), ``shear_porosity_seeds.png`` (tau and eps_v against
+the travel per state, the seeds' mean and range), ``shear_porosity.h5`` (shear records, groups
+``<law>/eps_<target>/seed_<seed>``), ``shear_porosity.json`` (every run, scaling,
+dimensionless groups, preparation trials) and the first seed's sheared packings as VTK
+(``shear_porosity_<law>_eps<target>_*.vtu``); the last printed line is a JSON headline.
 """
 
 from __future__ import annotations
@@ -132,7 +147,11 @@ from studies.runner import headline, output_folder, parser, write_json
 from micro.scenes.jenike_preparation import FILL_AREA_FRACTION, MIN_PARTICLES
 from studies.shear_porosity.analysis import (BEHAVIOURS, HARDENING_EXCESS, PEAK_EXCESS,
                                              SMOOTHING, VOLUME_THRESHOLD, WALL_MARGIN)
-from studies.shear_porosity.figures import plot_network, plot_stress, plot_volume
+from studies.shear_porosity.critical import (CRITICAL_PARTICLES, CRITICAL_PARTICLES_QUICK,
+                                             critical_summary, law_critical_porosity)
+from studies.shear_porosity.ensemble import (CONFIDENCE, PEAK_RESOLVED, PEAK_WINDOW,
+                                             RESIDUAL_START, state_entry)
+from studies.shear_porosity.figures import plot_network, plot_seed_bands, plot_stress, plot_volume
 from studies.shear_porosity.preparation import (KAPPA_S, MU_GRID, POROSITY_TOLERANCE, SIGMA,
                                                 TARGETS, prepare)
 from studies.shear_porosity.report import markdown, write_records
@@ -163,15 +182,18 @@ def main(argv=None):
     arguments = parser("python -m studies.shear_porosity", __doc__.splitlines()[0],
                        "results/shear_porosity")
     add_cell_options(arguments, particles="600; quick 250", travel="4; quick 2")
-    arguments.add_argument("--presets", nargs="+", choices=sorted(TABLE1), default=None,
-                           metavar="PRESET",
+    arguments.add_argument("--laws", "--presets", dest="presets", nargs="+",
+                           choices=sorted(TABLE1), default=None, metavar="LAW",
                            help="one to three different Table 1 laws, of "
                                 f"{', '.join(sorted(TABLE1))} (default: cohesive_kc8e8 hooke; "
                                 "quick cohesive_kc8e8)")
+    arguments.add_argument("--seeds", type=integer(1, 20), default=None,
+                           help="packing seeds per state, --seed, --seed + 1, ... (default 3; "
+                                "quick 1)")
     options = arguments.parse_args(argv)
     if options.presets is not None and (len(set(options.presets)) != len(options.presets)
                                         or len(options.presets) > 3):
-        arguments.error(f"argument --presets: {' '.join(options.presets)} is not allowed: "
+        arguments.error(f"argument --laws: {' '.join(options.presets)} is not allowed: "
                         "must be one to three different Table 1 names")
     quick = options.quick
     particles = options.particles if options.particles is not None else (250 if quick else 600)
@@ -179,55 +201,81 @@ def main(argv=None):
     inertial = options.inertial if options.inertial is not None else (2e-3 if quick else 1e-3)
     presets = tuple(options.presets or (["cohesive_kc8e8"] if quick
                                         else ["cohesive_kc8e8", "hooke"]))
+    seeds = list(range(options.seed, options.seed + (options.seeds or (1 if quick else 3))))
     start = time.perf_counter()
-    trials, chosen = prepare(particles, options.seed, inertial)
-    prepare_seconds = time.perf_counter() - start
-    results = []
+    critical_particles = CRITICAL_PARTICLES_QUICK if quick else CRITICAL_PARTICLES
+    critical = {}
     for preset in presets:
-        for target in TARGETS:
-            trial, arrays = chosen[target]
-            r = run(preset, target, trial, arrays, particles=particles, seed=options.seed,
-                    inertial=inertial, travel=travel)
-            results.append(r)
-            print(f"{preset} eps {target:.2f}: eps_int {r['consolidated']['interior_porosity']:.3f}"
-                  f", sigma_lid {r['sigma_lid_mean']:.0f} Pa, sigma_split "
-                  f"{r['end']['sigma_split']:.0f} Pa (slab {r['end']['sigma_slab']:.0f}), tau end "
-                  f"{r['end']['tau']:.0f} Pa, eps_v end "
-                  f"{100 * r['measures']['volumetric_strain_end']:+.1f} %: {r['behaviour']} "
-                  f"({r['seconds']:.0f} s)", flush=True)
+        critical[preset] = law_critical_porosity(preset, critical_particles, options.seed)
+        c = critical[preset]
+        print(f"{preset}: critical-state porosity {c.porosity:.4f} +- {c.porosity_error:.4f} "
+              f"({critical_particles} discs, detected at strain {c.detected_strain:.2f}"
+              f"{'' if c.reached else ': not reached, ' + c.detection.reason})", flush=True)
+    critical_seconds = time.perf_counter() - start
+    results, preparations = [], {}
+    for seed in seeds:
+        trials, chosen = prepare(particles, seed, inertial)
+        preparations[seed] = trials
+        for preset in presets:
+            for target in TARGETS:
+                trial, arrays = chosen[target]
+                r = run(preset, target, trial, arrays, particles=particles, seed=seed,
+                        inertial=inertial, travel=travel)
+                results.append(r)
+                print(f"{preset} eps {target:.2f} seed {seed}: eps_int "
+                      f"{r['consolidated']['interior_porosity']:.3f}, sigma_lid "
+                      f"{r['sigma_lid_mean']:.0f} Pa, sigma_split {r['end']['sigma_split']:.0f} "
+                      f"Pa (slab {r['end']['sigma_slab']:.0f}), tau end {r['end']['tau']:.0f} "
+                      f"Pa, eps_v end {100 * r['measures']['volumetric_strain_end']:+.1f} %: "
+                      f"{r['behaviour']} ({r['seconds']:.0f} s)", flush=True)
+    laws = {preset: {
+        "critical_state": critical_summary(critical[preset], critical_particles),
+        "states": {f"{target:.2f}": state_entry(
+            [r for r in results if r["preset"] == preset and r["target_porosity"] == target],
+            target, SIGMA, critical[preset]) for target in TARGETS}} for preset in presets}
     out = output_folder(options.out)   # only now: nothing is written if a run fails
-    plot_stress(results, presets, out / "shear_porosity_tau.png")
-    plot_volume(results, presets, out / "shear_porosity_volume.png")
-    plot_network([r for r in results if r["preset"] == presets[0]],
+    first = [r for r in results if r["seed"] == seeds[0]]
+    plot_stress(first, presets, out / "shear_porosity_tau.png")
+    plot_volume(first, presets, out / "shear_porosity_volume.png")
+    plot_network([r for r in first if r["preset"] == presets[0]],
                  out / "shear_porosity_network.png")
+    plot_seed_bands(results, presets, out / "shear_porosity_seeds.png")
     write_records(results, out / "shear_porosity.h5")
     vtk = {}
-    for r in results:
+    for r in first:
         stem = f"shear_porosity_{r['preset']}_eps{r['target_porosity']:.2f}"
         vtk[stem] = export(r["_engine"], out, stem=stem)
     table = markdown(results)
     elapsed = time.perf_counter() - start
     rows = [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
+    common = {"particles": particles, "travel_diameters": travel, "inertial_number": inertial,
+              "sigma_N": SIGMA, "kappa_s": KAPPA_S, "presets": list(presets), "quick": quick,
+              "seeds": seeds}
+    write_json(out / "results.json", {
+        **common, "laws": laws,
+        "rules": {"peak_window_fraction_of_travel": list(PEAK_WINDOW),
+                  "residual_start_fraction_of_travel": RESIDUAL_START,
+                  "peak_resolved": PEAK_RESOLVED, "volume_threshold": VOLUME_THRESHOLD,
+                  "confidence": CONFIDENCE, "interval": "Student t over the seeds, n - 1 dof",
+                  "psi": "porosity_interior - eps_cs (periodic cell, bulk)"},
+        "wall_seconds": elapsed})
     write_json(out / "shear_porosity.json", {
-        "rows": rows, "markdown": table, "particles": particles, "travel_diameters": travel,
-        "inertial_number": inertial, "sigma_N": SIGMA, "kappa_s": KAPPA_S,
-        "presets": list(presets), "quick": quick, "seed": options.seed,
+        **common, "rows": rows, "markdown": table, "seed": options.seed,
         "preparation": {"fill_area_fraction": FILL_AREA_FRACTION, "mu_grid": list(MU_GRID),
                         "tolerance": POROSITY_TOLERANCE, "wall_margin_diameters": WALL_MARGIN,
-                        "trials": [dataclasses.asdict(t) for t in trials],
-                        "seconds": prepare_seconds},
+                        "trials": {str(seed): [dataclasses.asdict(t) for t in trials]
+                                   for seed, trials in preparations.items()}},
         "rules": {"curve": "tau_split / sigma_split", "smoothing_diameters": SMOOTHING,
                   "peak_excess": PEAK_EXCESS, "hardening_excess": HARDENING_EXCESS,
                   "volume_threshold": VOLUME_THRESHOLD, "behaviours": list(BEHAVIOURS)},
         "vtk": vtk, "thickness_convention": "L_z = mean diameter", "wall_seconds": elapsed,
-        "cpu_seconds": time.process_time()})
+        "critical_seconds": critical_seconds, "cpu_seconds": time.process_time()})
     print(table)
-    print(f"wall time {elapsed:.1f} s (preparation {prepare_seconds:.1f} s; CPU "
-          f"{time.process_time():.1f} s); wrote {out}/"
-          "shear_porosity_tau.png, _volume.png, _network.png, .h5, .json, .vtu")
-    headline({f"{r['preset']}@{r['target_porosity']:.2f}": {
-        "porosity": r["consolidated"]["interior_porosity"], "tau_end": r["end"]["tau"],
-        "friction_split_end": r["end"]["friction_split"],
-        "volumetric_strain_end": r["measures"]["volumetric_strain_end"],
-        "behaviour": r["behaviour"]} for r in results})
+    print(f"wall time {elapsed:.1f} s (critical states {critical_seconds:.1f} s; CPU "
+          f"{time.process_time():.1f} s); wrote {out}/results.json, shear_porosity_tau.png, "
+          "_volume.png, _network.png, _seeds.png, .h5, .json, .vtu")
+    headline({f"{preset}@{key}": {
+        "psi": entry["psi"], "peak_ratio": entry["peak_ratio"],
+        "volumetric_strain": entry["volumetric_strain"], "behaviour": entry["behaviour"]}
+        for preset, law in laws.items() for key, entry in law["states"].items()})
     return rows

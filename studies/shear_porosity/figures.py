@@ -132,3 +132,41 @@ def plot_network(results, path):
                      f"; ring gap (dotted) at {r['y_gap'] / d:.1f} d")
     figure.savefig(path, dpi=110)
     plt.close(figure)
+
+
+def plot_seed_bands(results, presets, path):
+    """Per state (law, target porosity): tau (smoothed over SMOOTHING d) and eps_v against
+    u / d, the mean over the seeds as a line and the range of the seeds as a band, on a common
+    grid of the travel (each seed's record interpolated)."""
+    figure, axes = plt.subplots(1, 2, figsize=(13, 4.6), constrained_layout=True)
+    for preset in presets:
+        for target in TARGETS:
+            runs = [r for r in results if r["preset"] == preset and r["target_porosity"] == target]
+            if not runs:
+                continue
+            colour, line = _style(runs[0], presets)
+            d = runs[0]["diameter"]
+            travel = min(r["_record"]["displacement"][-1] for r in runs)
+            grid = np.linspace(0.0, travel, 200)
+            for axis, key, scale in ((axes[0], "tau", 1e-3), (axes[1], "volumetric_strain", 100)):
+                curves = []
+                for r in runs:
+                    u = r["_record"]["displacement"]
+                    values = r["_record"][key]
+                    if key == "tau":
+                        values = smoothed(u, values, SMOOTHING * d)
+                    curves.append(np.interp(grid, u, values) * scale)
+                curves = np.array(curves)
+                axis.fill_between(grid / d, curves.min(axis=0), curves.max(axis=0),
+                                  color=colour, alpha=0.18, lw=0)
+                axis.plot(grid / d, curves.mean(axis=0), color=colour, ls=line, lw=1.5,
+                          label=f"{preset}, eps {target:.2f} ({len(runs)} seeds)")
+    axes[0].set_ylabel(f"tau = F_s / (W L_z) [kPa], mean over {SMOOTHING:g} d")
+    axes[1].set_ylabel("volumetric strain eps_v [%]")
+    axes[1].axhline(0.0, color="k", lw=0.6)
+    axes[0].legend(fontsize=7)
+    for axis in axes:
+        axis.set_xlabel("shear displacement u / d")
+        axis.set_title("line: mean over the seeds; band: their range", fontsize=9)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)

@@ -15,7 +15,8 @@ def write_records(results, path):
         handle.attrs["units"] = ("SI: m, Pa, s, m/s; volumetric_strain, porosity, friction: [-]; "
                                  "velocity_profile: time-averaged slab means over the window")
         for r in results:
-            group = handle.create_group(f"{r['preset']}/eps_{r['target_porosity']:.2f}")
+            group = handle.create_group(f"{r['preset']}/eps_{r['target_porosity']:.2f}/"
+                                        f"seed_{r['seed']}")
             for key, values in r["_record"].items():
                 group[key] = values
             for key, values in r["_profile"].items():
@@ -29,14 +30,15 @@ def write_records(results, path):
 
 
 def markdown(results) -> str:
-    lines = ["| preset | target eps | eps_int (eps_cell) reached | mu_prep | sigma_lid [Pa] "
+    lines = ["| preset | target eps | seed | eps_int (eps_cell) reached | mu_prep | sigma_lid [Pa] "
              "| sigma_split walls / slab [Pa] | tau peak / end [Pa] | tau/sigma_lid "
              "| tau/sigma split | eps_v end [%] | behaviour | y_c - y_gap, h_0.9 [d] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         c, e = r["consolidated"], r["end"]
         lines.append(
-            f"| {r['preset']} | {r['target_porosity']:.2f} | {c['interior_porosity']:.3f} "
+            f"| {r['preset']} | {r['target_porosity']:.2f} | {r['seed']} "
+            f"| {c['interior_porosity']:.3f} "
             f"({c['cell_porosity']:.3f}) | {r['mu_prep']:.3g} | {r['sigma_lid_mean']:.0f} "
             f"| {r['split_sigma_walls']:.0f} / {r['split_sigma_slab']:.0f} "
             f"| {r['tau_peak']:.0f} / {e['tau']:.0f} "

@@ -58,7 +58,8 @@ def run(preset: str, target: float, trial: Trial, arrays: dict, *, particles: in
             "cell_porosity", "tau_slab", "sigma_slab")}
     end["tau_over_sigma_lid"] = _end_mean(u, record["tau"] / record["sigma_lid"])
     return {
-        "preset": preset, "target_porosity": target, "mu_prep": trial.mu_prep,
+        "preset": preset, "target_porosity": target, "seed": seed, "particles": particles,
+        "mu_prep": trial.mu_prep,
         "target_met": abs(consolidated["interior_porosity"] - target) <= POROSITY_TOLERANCE,
         "consolidated": consolidated, "behaviour": named["name"], "measures": named,
         "end": end, "tau_peak": float(np.max(smoothed(u, record["tau"], SMOOTHING * d))),

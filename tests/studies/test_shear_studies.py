@@ -38,13 +38,13 @@ def test_porosity_files_open(porosity_run):
     saved = json.loads((out / "shear_porosity.json").read_text())
     assert len(saved["rows"]) == len(TARGETS) == 3
     assert saved["rows"][0]["scaling"]["kappa_s"] == pytest.approx(1e3)
-    for name in ("tau", "volume", "network"):
+    for name in ("tau", "volume", "network", "seeds"):
         path = out / f"shear_porosity_{name}.png"
         assert path.stat().st_size > 30_000
         assert matplotlib.image.imread(path).shape[0] > 400
     with h5py.File(out / "shear_porosity.h5") as handle:
         for target in TARGETS:
-            group = handle[f"cohesive_kc8e8/eps_{target:.2f}"]
+            group = handle[f"cohesive_kc8e8/eps_{target:.2f}/seed_1"]
             n = group["tau"].shape[0]
             assert n > 50 and group["volumetric_strain"].shape == (n,)
             assert group["sigma_split"].shape == (n,)
@@ -53,6 +53,35 @@ def test_porosity_files_open(porosity_run):
     assert mesh.points.shape[0] == 250 and "velocity" in mesh.point_data
     contacts = meshio.read(out / "shear_porosity_cohesive_kc8e8_eps0.18_contacts.vtu")
     assert contacts.cell_data["normal_force"][0].size > 250   # a connected network, Z > 2
+
+
+def test_results_json_per_law_and_state(porosity_run):
+    """results.json holds, per law and state, the keys of the study's docstring; with the one
+    seed of the quick mode the intervals are null and the behaviour says so. The critical
+    state of the kc = 8e8 N/m law (200 periodic discs, I = 1e-2) is reached, far looser than
+    every Jenike state (measured eps_cs = 0.347 +- 0.007, psi = -0.19 to -0.15)."""
+    out, _ = porosity_run
+    saved = json.loads((out / "results.json").read_text())
+    assert saved["seeds"] == [1] and saved["quick"]
+    law = saved["laws"]["cohesive_kc8e8"]
+    critical = law["critical_state"]
+    assert critical["reached"] and 0.25 < critical["eps_cs"] < 0.45
+    low, high = critical["eps_cs_ci"]
+    assert low < critical["eps_cs"] < high
+    assert set(law["states"]) == {f"{t:.2f}" for t in TARGETS}
+    keys = {"porosity_interior", "porosity_cell", "psi", "eps_cs", "lid_stress_target",
+            "lid_stress_mean", "lid_stress_error", "split_sigma_slab", "split_sigma_walls",
+            "tau_peak", "tau_residual", "peak_ratio", "peak_ratio_ci", "volumetric_strain",
+            "volumetric_strain_ci", "behaviour", "seeds", "particles"}
+    for key, state in law["states"].items():
+        assert keys <= set(state), keys - set(state)
+        assert state["psi"] == pytest.approx(state["porosity_interior"] - critical["eps_cs"])
+        assert state["psi"] < 0.0                       # denser than critical
+        assert state["peak_ratio"] == pytest.approx(state["tau_peak"] / state["tau_residual"])
+        assert state["peak_ratio_ci"] == [None, None]
+        assert state["behaviour"] == "unresolved (one seed)"
+        assert state["particles"] == 250 and state["seeds"] == [1]
+        assert abs(state["lid_stress_error"]) < 0.02
 
 
 def test_porosities_as_prepared(porosity_run):
@@ -149,8 +178,9 @@ def test_band_files_and_numbers(band_run):
 
 
 @pytest.mark.parametrize("argv, name", [
-    (["--presets", "granite"], "--presets"),
-    (["--presets", "hooke", "hooke"], "--presets"),
+    (["--presets", "granite"], "--laws/--presets"),
+    (["--laws", "hooke", "hooke"], "--laws"),
+    (["--seeds", "0"], "--seeds"),
     (["--travel", "-1"], "--travel"),
     (["--inertial", "0.5"], "--inertial"),
     (["--particles", "90"], "--particles"),
