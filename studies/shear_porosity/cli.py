@@ -111,17 +111,18 @@ says so).
 
 Findings (default run; numbers in the JSON and the README). The kc = 8e8 N/m law (granular Bond
 number |f_pull| / (sigma d L_z) = 1.1) dilates at every porosity, by 8-14 % of the cell height
-over 4 d, still dilating at the end; in the periodic simple-shear cell the same law dilates
-from eps = 0.18 to 0.32 at shear strain 1 (200 discs, I = 2e-3, still rising), so its
-critical-state porosity at 3 kPa lies near 0.3 or above
-(:mod:`micro.scenes.critical_state` measures it) and the dilation is the law's, not the
-cell's. The dense packings (eps_int = 0.162, 0.175) peak and soften, the loose one (0.199)
-hardens; the original's compaction of the loose packing is not reproduced with this law. The
-Hooke law (Bo = 0.19) peaks, dilates by 2-6 % and then flows at nearly constant volume, at
-tau_split / sigma_split = 0.39-0.41 (the kc = 8e8 N/m law: 0.96-1.12, cohesion included; its
-linearised yield locus from the periodic cell, c = 1.58 kPa and phi_lin = 20.7 deg in
-:mod:`studies.yield_locus`, gives 0.90 at 3 kPa). The slab across the gap carries the lid's
-normal stress to +0.1 to +1.2 %. In cells of 250-600 discs tau fluctuates by +-30 % over
+over 4 d, still dilating at the end; its critical-state porosity at 3 kPa is 0.392 [0.365,
+0.419] (2,000 periodic discs), so every state lies 0.19-0.23 dense of critical and the dilation
+is the law's, not the cell's (Hooke + f0: eps_cs = 0.209, psi -0.05 to -0.01, also dilating).
+Over three seeds (``results.json``) only Hooke + f0 at 0.16 has a resolved peak (peak ratio
+1.53 [1.07, 1.99]); the kc = 8e8 law's peaks are not resolved by three seeds. By the per-run
+names of seed 1 the dense packings (eps_int = 0.162, 0.175) peak and soften and the loose one
+(0.199) hardens; the original's compaction of the loose packing is not reproduced with this
+law. The Hooke law (Bo = 0.19) peaks, dilates by 2-6 % and then flows at nearly constant
+volume, at tau_split / sigma_split = 0.39-0.41 (the kc = 8e8 N/m law: 0.96-1.12, cohesion
+included; its linearised yield locus from the periodic cell, c = 1.58 kPa and phi_lin = 20.7
+deg in :mod:`studies.yield_locus`, gives 0.90 at 3 kPa). The slab across the gap carries the
+lid's normal stress to +0.1 to +1.2 %. In cells of 250-600 discs tau fluctuates by +-30 % over
 0.5 d and one seed is one sample: re-chunking the last 2 d of a run (bit-level changes) moved
 tau at the end by up to 5 %; the names are noise-limited.
 
