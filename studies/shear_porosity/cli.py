@@ -1,13 +1,13 @@
 """Study: Jenike-cell shear of packings at three porosities (the original study's Figure 4).
 
 ``python -m studies.shear_porosity [--quick] [--out DIR] [--particles N] [--travel T]
-[--inertial I] [--laws NAME ...] [--seeds K] [--seed S]`` (options, ranges and exit statuses:
-``--help`` and ``docs/cli.md``; ``--presets`` is an alias of ``--laws``)
+[--inertial I] [--laws NAME ...] [--friction MU] [--seeds K] [--seed S]`` (options, ranges and
+exit statuses: ``--help`` and ``docs/cli.md``; ``--presets`` is an alias of ``--laws``)
 
 Three packings, 2D porosity eps = 0.16, 0.18, 0.20, are consolidated in the 2D Jenike cell
 (:mod:`micro.scenes.jenike`) under the lid stress sigma_N = 3 kPa and sheared at that lid stress
 with the Table 1 laws named by ``--laws`` (default "cohesive_kc8e8" and "hooke", i.e.
-Hooke + f0; ``--quick``: "cohesive_kc8e8" only), f0 = 5 nN, mu = 0.5. Stiffnesses are scaled
+Hooke + f0; ``--quick``: "cohesive_kc8e8" only), f0 = 5 nN, mu = 0.5 (``--friction``). Stiffnesses are scaled
 to kappa_s = k1 / (sigma L_z) = 1e3 and the drive set by the inertial number I (docs/physics.md
 section 7; the scaling record and the dimensionless groups are written). Defaults: 600 discs (cell about
 42 d wide, 14 d high), I = 1e-3, 4 d of travel; ``--quick``: 250 discs (27 d x 9 d),
@@ -124,7 +124,11 @@ included; its linearised yield locus from the periodic cell, c = 1.58 kPa and ph
 deg in :mod:`studies.yield_locus`, gives 0.90 at 3 kPa). The slab across the gap carries the
 lid's normal stress to +0.1 to +1.2 %. In cells of 250-600 discs tau fluctuates by +-30 % over
 0.5 d and one seed is one sample: re-chunking the last 2 d of a run (bit-level changes) moved
-tau at the end by up to 5 %; the names are noise-limited.
+tau at the end by up to 5 %; the names are noise-limited. Calibration (``--friction``): with mu
+= 0.1 the Hooke + f0 law's critical porosity at 3 kPa is the original's 0.18 (eps_cs = 0.180);
+then 0.16 dilates (+2.2 %), 0.18 shears at constant volume (+0.4 %) and 0.20 compacts (-1.2 %),
+each with an interval over three seeds that says so, as the original's Figure 4 does; its peak
+and hardening are not resolved by three seeds (docs/results.md section 5).
 
 Writes ``results.json`` (per law and state, above), ``shear_porosity_tau.png`` (tau,
 mobilised friction, normal stresses; first seed), ``shear_porosity_volume.png``,
@@ -153,8 +157,8 @@ from studies.shear_porosity.critical import (CRITICAL_PARTICLES, CRITICAL_PARTIC
 from studies.shear_porosity.ensemble import (CONFIDENCE, PEAK_RESOLVED, PEAK_WINDOW,
                                              RESIDUAL_START, state_entry)
 from studies.shear_porosity.figures import plot_network, plot_seed_bands, plot_stress, plot_volume
-from studies.shear_porosity.preparation import (KAPPA_S, MU_GRID, POROSITY_TOLERANCE, SIGMA,
-                                                TARGETS, prepare)
+from studies.shear_porosity.preparation import (KAPPA_S, MU, MU_GRID, POROSITY_TOLERANCE,
+                                                SIGMA, TARGETS, prepare)
 from studies.shear_porosity.report import markdown, write_records
 from studies.shear_porosity.runs import run
 
@@ -188,6 +192,10 @@ def main(argv=None):
                            help="one to three different Table 1 laws, of "
                                 f"{', '.join(sorted(TABLE1))} (default: cohesive_kc8e8 hooke; "
                                 "quick cohesive_kc8e8)")
+    arguments.add_argument("--friction", type=real(0, 2), default=MU,
+                           help="contact friction coefficient mu_s = mu_d of the laws, in "
+                                f"[0, 2] (default: Table 1's {MU:g}; the calibration option: "
+                                "the mu whose critical-state porosity is the original's)")
     arguments.add_argument("--seeds", type=integer(1, 20), default=None,
                            help="packing seeds per state, --seed, --seed + 1, ... (default 3; "
                                 "quick 1)")
@@ -207,7 +215,8 @@ def main(argv=None):
     critical_particles = CRITICAL_PARTICLES_QUICK if quick else CRITICAL_PARTICLES
     critical = {}
     for preset in presets:
-        critical[preset] = law_critical_porosity(preset, critical_particles, options.seed)
+        critical[preset] = law_critical_porosity(preset, critical_particles, options.seed,
+                                                 options.friction)
         c = critical[preset]
         print(f"{preset}: critical-state porosity {c.porosity:.4f} +- {c.porosity_error:.4f} "
               f"({critical_particles} discs, detected at strain {c.detected_strain:.2f}"
@@ -221,7 +230,7 @@ def main(argv=None):
             for target in TARGETS:
                 trial, arrays = chosen[target]
                 r = run(preset, target, trial, arrays, particles=particles, seed=seed,
-                        inertial=inertial, travel=travel)
+                        inertial=inertial, travel=travel, mu=options.friction)
                 results.append(r)
                 print(f"{preset} eps {target:.2f} seed {seed}: eps_int "
                       f"{r['consolidated']['interior_porosity']:.3f}, sigma_lid "
@@ -251,7 +260,7 @@ def main(argv=None):
     rows = [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
     common = {"particles": particles, "travel_diameters": travel, "inertial_number": inertial,
               "sigma_N": SIGMA, "kappa_s": KAPPA_S, "presets": list(presets), "quick": quick,
-              "seeds": seeds}
+              "seeds": seeds, "friction": options.friction}
     write_json(out / "results.json", {
         **common, "laws": laws,
         "rules": {"peak_window_fraction_of_travel": list(PEAK_WINDOW),

@@ -20,7 +20,7 @@ from __future__ import annotations
 from micro.contact import table1_preset
 from micro.scenes.critical_state import CriticalPorosity, critical_state_porosity
 from micro.scenes.periodic_shear import periodic_shear_cell
-from studies.shear_porosity.preparation import KAPPA_S, SIGMA
+from studies.shear_porosity.preparation import KAPPA_S, MU, SIGMA
 
 CRITICAL_PARTICLES = 2000
 CRITICAL_PARTICLES_QUICK = 200
@@ -32,9 +32,11 @@ CRITICAL_WINDOW = 2.0
 CRITICAL_MAX_STRAIN = 10.0
 
 
-def law_critical_porosity(preset: str, particles: int, seed: int) -> CriticalPorosity:
-    """eps_cs of the Table 1 law ``preset`` at SIGMA (module docstring)."""
-    cell = periodic_shear_cell(table1_preset(preset), sigma=SIGMA, particles=particles,
+def law_critical_porosity(preset: str, particles: int, seed: int,
+                          mu: float = MU) -> CriticalPorosity:
+    """eps_cs of the Table 1 law ``preset`` with the contact friction ``mu`` at SIGMA (module
+    docstring)."""
+    cell = periodic_shear_cell(table1_preset(preset, mu=mu), sigma=SIGMA, particles=particles,
                                seed=seed, kappa_s=KAPPA_S, inertial=CRITICAL_INERTIAL,
                                integral_gain=None)
     return critical_state_porosity(cell, cell.engine(), max_strain=CRITICAL_MAX_STRAIN,

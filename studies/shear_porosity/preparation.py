@@ -28,13 +28,17 @@ POROSITY_TOLERANCE = 0.005        # target met if |eps_int - target| <= this
 #: jumps from 0.168 to 0.187 between mu_prep 0.1 and 0.16 (seed 1, 250 discs), so one or two
 #: interpolated trials missed 0.18 by 0.007-0.008
 SEARCH_ROUNDS = 3
+#: the contact friction coefficient of the laws (Table 1's; ``--friction`` changes it)
+MU = 0.5
 
 
-def study_cell(preset: str, particles: int, seed: int, inertial: float):
+def study_cell(preset: str, particles: int, seed: int, inertial: float, mu: float = MU):
     """The study's Jenike cell (:func:`micro.scenes.jenike_preparation.consolidation_cell`)
-    of the Table 1 law ``preset`` at SIGMA and KAPPA_S, named "jenike <preset>"."""
-    return consolidation_cell(particles, model=table1_preset(preset), sigma=SIGMA, seed=seed,
-                              inertial=inertial, kappa_s=KAPPA_S, name=f"jenike {preset}")
+    of the Table 1 law ``preset`` with the contact friction coefficient ``mu`` at SIGMA and
+    KAPPA_S, named "jenike <preset>"."""
+    return consolidation_cell(particles, model=table1_preset(preset, mu=mu), sigma=SIGMA,
+                              seed=seed, inertial=inertial, kappa_s=KAPPA_S,
+                              name=f"jenike {preset}")
 
 
 @dataclass(frozen=True)
@@ -75,11 +79,12 @@ def prepare(particles: int, seed: int, inertial: float, targets=TARGETS):
     return sorted((t for t, _ in runs.values()), key=lambda t: t.mu_prep), chosen
 
 
-def real_law_engine(preset: str, arrays: dict, particles: int, seed: int, inertial: float):
-    """The prepared state ``arrays`` under the real law of ``preset`` with a fresh contact
-    history (:meth:`Engine.from_arrays <micro.dem.engine.Engine.from_arrays>`,
-    ``history="reset"``: delta_max = 0, the time step of the real law), relaxed at SIGMA.
-    Returns (engine, geometry, reading)."""
-    cell = study_cell(preset, particles, seed, inertial)
+def real_law_engine(preset: str, arrays: dict, particles: int, seed: int, inertial: float,
+                    mu: float = MU):
+    """The prepared state ``arrays`` under the real law of ``preset`` (contact friction
+    ``mu``) with a fresh contact history (:meth:`Engine.from_arrays
+    <micro.dem.engine.Engine.from_arrays>`, ``history="reset"``: delta_max = 0, the time step
+    of the real law), relaxed at SIGMA. Returns (engine, geometry, reading)."""
+    cell = study_cell(preset, particles, seed, inertial, mu)
     engine = Engine.from_arrays(cell.scene, arrays, history="reset")
     return engine, cell.geometry, settle(engine, cell)

@@ -16,7 +16,7 @@ from micro.scenes.jenike_shear import escaped, shear_with_window
 from studies.shear_porosity.slab import slab_stresses
 from studies.shear_porosity.analysis import (SMOOTHING, behaviour, fit_band, interior_porosity,
                                              smoothed)
-from studies.shear_porosity.preparation import (POROSITY_TOLERANCE, SIGMA, Trial,
+from studies.shear_porosity.preparation import (MU, POROSITY_TOLERANCE, SIGMA, Trial,
                                                 real_law_engine)
 
 WINDOW_DIAMETERS = 2.0            # travel over which the velocity profile is averaged [d]
@@ -28,12 +28,12 @@ def _end_mean(u, values):
 
 
 def run(preset: str, target: float, trial: Trial, arrays: dict, *, particles: int, seed: int,
-        inertial: float, travel: float) -> dict:
+        inertial: float, travel: float, mu: float = MU) -> dict:
     """Relax the prepared packing under ``preset``'s law and shear it by ``travel`` d.
     Returns the results (means over the last quarter of the travel: "_end") and, under keys
     starting with "_", the record, engine, geometry and fitted band."""
     start = time.perf_counter()
-    engine, geometry, reading = real_law_engine(preset, arrays, particles, seed, inertial)
+    engine, geometry, reading = real_law_engine(preset, arrays, particles, seed, inertial, mu)
     d = geometry.diameter
     s = engine.state
     h0 = reading.lid_height
@@ -59,6 +59,7 @@ def run(preset: str, target: float, trial: Trial, arrays: dict, *, particles: in
     end["tau_over_sigma_lid"] = _end_mean(u, record["tau"] / record["sigma_lid"])
     return {
         "preset": preset, "target_porosity": target, "seed": seed, "particles": particles,
+        "friction": mu,
         "mu_prep": trial.mu_prep,
         "target_met": abs(consolidated["interior_porosity"] - target) <= POROSITY_TOLERANCE,
         "consolidated": consolidated, "behaviour": named["name"], "measures": named,

@@ -111,6 +111,8 @@ CASES = [
      ["argument --laws: hooke hooke is not allowed", "different"]),
     ("studies.shear_porosity", ["--seeds", "0"],
      ["argument --seeds: 0 is not allowed", "an integer in [1, 20]"]),
+    ("studies.shear_porosity", ["--friction", "3"],
+     ["argument --friction: 3 is not allowed", "in [0, 2]"]),
     ("studies.shear_porosity", ["--inertial", "2"],
      ["argument --inertial: 2 is not allowed", "in (0, 0.01]"]),
     ("studies.shear_porosity", ["--travel", "-1"], ["argument --travel: -1 is not allowed"]),

@@ -200,3 +200,13 @@ def test_bad_band_window(tmp_path, capsys):
     error = capsys.readouterr().err.strip()
     assert status == 2 and "argument --window: 2 is not allowed: must be <= --travel = 1" in error
     assert not (tmp_path / "out").exists()
+
+
+def test_friction_option_reaches_the_law():
+    """--friction sets mu_s = mu_d of the real law (the calibration option), not the
+    preparation's temporary mu_prep; the default is Table 1's 0.5."""
+    from studies.shear_porosity.preparation import MU, study_cell
+    assert MU == 0.5
+    for mu in (0.1, MU):
+        friction = study_cell("hooke", 91, 1, 1e-2, mu=mu).scene.contact.friction
+        assert friction.mu_s == mu and friction.mu_d == mu
