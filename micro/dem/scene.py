@@ -539,9 +539,10 @@ class LeesEdwards:
     e_{k+1} = e_k - g (e_k + I_k) + d and I_{k+1} = I_k + g_i e_k the poles solve
     lambda^2 - (2 - g) lambda + 1 - g + g g_i = 0, stable for 0 < g_i < 1 at g = 0.5 and
     critically damped (a double pole 1 - g/2) at g_i = g / 4, which ``integral_gain=None``
-    chooses (0.125 at the default g); it is not integrated while the move is capped
-    in the error's direction (anti-windup; capped the other way it unwinds). The default ``integral_gain=0`` keeps proportional control, the controller
-    the shear-test preparation and protocol were tuned and measured with (docs/dem.md).
+    chooses (0.125 at the default g); it is not integrated while the move is capped in the
+    error's direction (anti-windup; capped the other way it unwinds). The default
+    ``integral_gain=0`` keeps proportional control, the controller the shear-test
+    preparation and protocol were tuned and measured with (docs/dem.md).
     Measured (200 discs, kc = 8e8 law, strain 0.1-0.3 after a 3 kPa preshear, 300 Pa target):
     mean sigma_yy / sigma* = 1.000 +- 0.001 at I = 1e-2 and 0.997 +- 0.001 at I = 1e-3 with
     g_i = g/4, against 1.07 +- 0.04 and 1.023 +- 0.006 proportional only. The affine move per

@@ -69,7 +69,7 @@ class CriticalPorosity:
     note: str = ""
 
 
-def cell_porosity(engine, height) -> np.ndarray:
+def periodic_porosity(engine, height) -> np.ndarray:
     """eps = 1 - sum(pi r^2) / (L_x h) [-] of a periodic cell of width L_x (the engine's box)
     for the height(s) h [m]."""
     solid = float(np.pi * np.sum(engine.state.radius**2))
@@ -110,7 +110,7 @@ def critical_state_porosity(cell, engine, *, max_strain: float = 6.0,
     positive("measure_strain", measure_strain)
     in_range("confidence", confidence, 0.5, 1.0, high_open=True)
     samples = int(positive("samples_per_chunk", samples_per_chunk))
-    start = float(cell_porosity(engine, engine.state.box_length[1]))
+    start = float(periodic_porosity(engine, engine.state.box_length[1]))
     records, detection, _ = shear_to_critical_state(
         cell, engine, max_strain=max_strain, chunk_strain=chunk_strain,
         samples_per_chunk=samples, window=detection_window, min_strain=min_strain,
@@ -131,7 +131,7 @@ def critical_state_porosity(cell, engine, *, max_strain: float = 6.0,
         if measured < measure_strain - 1e-12:
             continue
         window = ShearRecord.concatenate(chunks)
-        porosity = cell_porosity(engine, window.height)
+        porosity = periodic_porosity(engine, window.height)
         try:
             line = trend(window.strain, porosity, confidence=confidence)
         except ParameterError:      # fewer than 3 blocks of 4 tau_int: shear on
@@ -154,5 +154,6 @@ def critical_state_porosity(cell, engine, *, max_strain: float = 6.0,
 
 
 def _with_porosity(record: ShearRecord, engine) -> ShearRecord:
+    porosity = periodic_porosity(engine, record.height)
     return ShearRecord(record.strain, record.tau, record.sigma, record.height,
-                       {**record.extras, "porosity": cell_porosity(engine, record.height)})
+                       {**record.extras, "porosity": porosity})

@@ -13,7 +13,7 @@ import pytest
 
 from micro.contact import table1_preset
 from micro.dem.scene import Effects
-from micro.scenes.critical_state import cell_porosity, critical_state_porosity
+from micro.scenes.critical_state import periodic_porosity, critical_state_porosity
 from micro.scenes.periodic_shear import with_normal_stress
 from micro.scenes.preparation import prepare_packing
 from micro.validation import ParameterError
@@ -72,14 +72,14 @@ def test_dense_and_loose_starts_reach_the_same_porosity(starts):
 
 
 def test_cell_porosity_is_the_preparations():
-    """cell_porosity(engine, L_y) is eps = 1 - sum(pi r^2) / (L_x L_y), as the preparation's
+    """periodic_porosity(engine, L_y) is eps = 1 - sum(pi r^2) / (L_x L_y), as the preparation's
     porosity_of computes it; for a height array it is that of each height."""
     from micro.scenes.preparation import porosity_of
     _, engine = _start(LOOSE)
     length_x, length_y = engine.state.box_length
-    assert cell_porosity(engine, length_y) == pytest.approx(porosity_of(engine), rel=1e-14)
+    assert periodic_porosity(engine, length_y) == pytest.approx(porosity_of(engine), rel=1e-14)
     solid = 1.0 - porosity_of(engine)
-    np.testing.assert_allclose(cell_porosity(engine, [length_y, 2.0 * length_y]),
+    np.testing.assert_allclose(periodic_porosity(engine, [length_y, 2.0 * length_y]),
                                [1.0 - solid, 1.0 - solid / 2.0], rtol=1e-14)
 
 
@@ -109,7 +109,7 @@ class SyntheticCell:
     """A stand-in for a periodic cell: each shear chunk returns 50 samples per 0.1 strain of
     tau = 1 kPa and a height h = h_0 (1 + a n) with AR(1) noise n of correlation ``rho`` per
     sample (unit variance), optionally drifting by ``drift`` per unit strain; the engine holds
-    only what cell_porosity reads (radii and box length)."""
+    only what periodic_porosity reads (radii and box length)."""
 
     def __init__(self, rho, amplitude=0.01, drift=0.0, seed=0):
         self.rho, self.amplitude, self.drift = rho, amplitude, drift
