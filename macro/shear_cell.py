@@ -13,7 +13,10 @@ First the normal stress is applied (:math:`\delta = 0`), then :math:`\delta` is
 stepped to ``displacement``. Outputs (per unit out-of-plane thickness): the shear
 force :math:`F(\delta)` [N/m] (reaction of the upper ring and lid), the shear
 stress on the shear plane :math:`\tau = F/L` [Pa], its limit (last step, with the
-peak and the drift over the last 20 % of the displacement), and the shear band
+peak and the drift over the last 20 % of the displacement), the lid's rise
+:math:`\Delta h(\delta)` [m] (mean vertical displacement of the lid nodes from the
+end of the normal loading, up positive; at the limit a band of dilatancy angle
+:math:`\psi` lifts it by :math:`\tan\psi` per unit of slip), and the shear band
 from the x-averaged accumulated plastic shear strain in the central half of the box.
 
 With mesh refinement the box limit approaches the simple-shear (Davis) value
@@ -110,6 +113,13 @@ class ShearCellResult:
     equilibrium_error: float          # |F_upper + F_lower| / |F_upper| at the end
     records: list = field(repr=False, default_factory=list)
     solver: Solver | None = field(repr=False, default=None)
+    lid_rise: np.ndarray | None = field(repr=False, default=None)   # Delta h per step [m]
+
+    def lid_rise_rate(self, fraction: float = 0.2) -> float:
+        """d(Delta h)/d(delta) [-]: the slope of the lid's rise against the shear
+        displacement over the last ``fraction`` of it (least squares)."""
+        late = self.displacement >= (1.0 - fraction) * self.displacement[-1]
+        return float(np.polyfit(self.displacement[late], self.lid_rise[late], 1)[0])
 
     @property
     def relative_error(self) -> float:
@@ -222,6 +232,7 @@ def run_shear_cell(material: MohrCoulomb, sigma: float, box: SplitBox | None = N
     upper_x = select_dofs(basis, lambda x, y: (wall(x) & (y > yg + half_gap)) | (np.abs(y - H) < tol),
                           component=0)
     bottom_x = bottom[np.isin(bottom, select_dofs(basis, lambda x, y: np.abs(y) < tol, component=0))]
+    lid_y = select_dofs(basis, lambda x, y: np.abs(y - H) < tol, component=1)
     solver = Solver(basis, material, np.concatenate([bottom, lower_x, upper_x]), settings=settings)
     f_sigma = traction_load(basis, facets_where(mesh, lambda x, y: np.abs(y - H) < tol), (0.0, -sigma))
     values = np.zeros(basis.N)
@@ -230,13 +241,15 @@ def run_shear_cell(material: MohrCoulomb, sigma: float, box: SplitBox | None = N
         values[upper_x] = delta
         return values[solver.dirichlet]
 
-    deltas, forces = [], []
+    deltas, forces, rises = [], [], []
 
     def monitor(t, s):
         deltas.append(t * displacement)
         forces.append(s.reaction(upper_x))
+        rises.append(float(s.u[lid_y].mean()))
 
     p1 = solver.solve_path(lambda t: prescribed(0.0), lambda t: t * f_sigma, 1)
+    loaded = float(solver.u[lid_y].mean())
     p2 = solver.solve_path(lambda t: prescribed(t * displacement), lambda t: f_sigma, n_steps, monitor)
     F = np.array(forces)
     d = np.array(deltas)
@@ -258,4 +271,4 @@ def run_shear_cell(material: MohrCoulomb, sigma: float, box: SplitBox | None = N
         iterations=sum(p.iterations for p in paths), cutbacks=sum(p.cutbacks for p in paths),
         loose_steps=sum(p.loose_steps for p in paths), wall_time=time.perf_counter() - tic,
         equilibrium_error=float(eq), records=p1.records + p2.records,
-        solver=solver if keep_solver else None)
+        solver=solver if keep_solver else None, lid_rise=np.array(rises) - loaded)

@@ -3,9 +3,9 @@ Table 1), by the replicated shear test.
 
 ``python -m studies.yield_locus [--quick] [--laws hooke,kc2e8,kc8e8] [--particles N]
 [--inertial I] [--preparations P] [--snapshots K] [--kappa-s K] [--seed S] [--max-strain E]
-[--failure-strain E] [--failure-window A,B] [--rest T] [--workers N] [--scheduler ADDRESS]
-[--fresh] --out DIR`` (options, ranges and exit statuses: ``--help`` and
-``docs/cli.md``)
+[--failure-strain E] [--failure-window A,B] [--rest T] [--unload-speed F]
+[--tau-pre {continuation,record}] [--workers N] [--scheduler ADDRESS] [--fresh] --out DIR``
+(options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 
 For each law (Hooke + constant adhesion; cohesive kc = 2e8; cohesive kc = 8e8 N/m, all with
 f0 = 5 nN, mu = 0.5, e = 0.5) one yield locus at the consolidation stress sigma_pre = 3 kPa on
@@ -13,8 +13,15 @@ the periodic simple-shear cell (:mod:`micro.scenes.periodic_shear`), by the repl
 test of docs/physics.md section 8 (:mod:`micro.scenes.replicated_test`): P independent
 packings (seeds S, S + 1, ...) presheared to a critical state (tau and height), K snapshots of
 each 0.2 strain apart, and from every snapshot the same steps at 0.2, 0.4, 0.6 and 0.8
-sigma_pre and at the control sigma_sh = sigma_pre: unload tau, reduce sigma, rest, shear 0.15;
-the failure stress is the window mean over strain 0.03-0.12. Every preparation and every curve
+sigma_pre and at the control sigma_sh = sigma_pre: unload tau (reversing at a tenth of the
+shear rate), reduce sigma, rest 10 contact times, shear 0.3; the failure stress is the window
+mean over strain 0.15-0.3, and tau_pre the same window mean of the preshear continued from
+every snapshot (:data:`PROTOCOL`: chosen by the control, docs/results.md section 7; the
+earlier protocol - unload at the shear rate, 100 contact times of rest, shear 0.15, window
+0.03-0.12, tau_pre the steady record's mean - is ``--unload-speed 1 --rest 100
+--failure-strain 0.15 --failure-window 0.03,0.12 --tau-pre record``, the other studies'
+default). ``results.json`` also gives every locus read over the early window 0.03-0.12 of the
+same curves (``early_window``). Every preparation and every curve
 is one stored run (:func:`studies.pipeline.runs.replicated_runs` through
 :class:`studies.runner.Runner`, kept in ``OUT/runs``, so a rerun or an interrupted study
 reuses them). The locus is :func:`homogenize.yield_locus.evaluate` of the points with the
@@ -56,9 +63,10 @@ from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.dem.vtk import export
-from studies.pipeline.runs import (CURVE_SETTINGS, FAILURE_WINDOW, QUICK_CRITICAL,
-                                   REPLICATED_SETTINGS, critical_preshear_spec,
-                                   evaluate_replicated, replicated_runs)
+from micro.scenes.replicated_test import assemble
+from studies.pipeline.runs import (CURVE_SETTINGS, QUICK_CRITICAL, REPLICATED_SETTINGS,
+                                   critical_preshear_spec, evaluate_replicated,
+                                   replicated_runs, steady_preshear)
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 
@@ -68,6 +76,14 @@ EXPERIMENT = {"phi": 26.0, "cohesion": 3090.0}
 ORIGINAL_KC8E8 = {"phi": 20.0, "cohesion": 1130.0}
 SIGMA_PRE = 3e3
 FRACTIONS = (0.2, 0.4, 0.6, 0.8)
+#: this study's protocol (module docstring): the control on eight stored kc = 2e8 critical
+#: states (2,000 discs, I = 1e-2) read tau / tau_pre(record) = 1.046 +- 0.015 on the continued
+#: preshear over 0.15-0.3, 1.050 +- 0.022 after an unload at 0.1 of the shear rate and a rest
+#: of 10 t_c, 1.086 +- 0.012 after the unload at the shear rate (docs/results.md section 7)
+PROTOCOL = {"failure_strain": 0.3, "failure_window": (0.15, 0.3), "relax_contacts": 10.0,
+            "unload_speed": 0.1, "tau_pre": "continuation"}
+#: the early window every locus is also read over (the earlier protocol's)
+EARLY_WINDOW = (0.03, 0.12)
 
 
 def law_list(text: str) -> list[str]:
@@ -124,8 +140,11 @@ def law_result(runs, locus, why, *, particles, inertial, kappa_s):
     out.update({
         "replicates_per_point": test.control.n, "sigma_pre": test.sigma_pre,
         "tau_pre": test.tau_pre, "tau_pre_ci": _ci(test.tau_pre_interval),
+        "tau_pre_statistic": test.tau_pre_statistic, "tau_pre_record": test.tau_pre_record,
         "control": {"sigma": test.control.sigma, "tau": test.control.tau,
-                    "tau_ci": _ci(test.control.tau_interval)},
+                    "tau_ci": _ci(test.control.tau_interval),
+                    "excess": None if test.control_excess is None else
+                    {"mean": test.control_excess[0], "ci": list(test.control_excess[1:])}},
         "points": [{"sigma": p.sigma, "tau": p.tau, "tau_ci": _ci(p.tau_interval), "n": p.n}
                    for p in test.points],
         "flags": list(test.flags),
@@ -147,6 +166,26 @@ def law_result(runs, locus, why, *, particles, inertial, kappa_s):
         "case": locus.case, "interval_method": locus.interval_method,
         "cohesion_over_sigma_pre": locus.cohesion / test.sigma_pre})
     return out
+
+
+def early_reading(runs) -> dict:
+    """The test of ``runs`` read over :data:`EARLY_WINDOW` instead (the same curves and, with
+    references, the same continued preshears): tau_pre, the control, the points and the locus
+    (or why none), stresses in Pa, angles in degrees."""
+    test = runs.test
+    early = assemble([steady_preshear(p) for p in runs.good], runs.curves,
+                     [p.target_sigma for p in (*test.points, test.control)],
+                     failure_window=EARLY_WINDOW, references=runs.references)
+    locus, why = evaluate_replicated(early)
+    out = {"window": list(EARLY_WINDOW), "tau_pre": early.tau_pre,
+           "tau_pre_ci": _ci(early.tau_pre_interval),
+           "control": {"tau": early.control.tau, "tau_ci": _ci(early.control.tau_interval)},
+           "points": [{"sigma": p.sigma, "tau": p.tau, "tau_ci": _ci(p.tau_interval)}
+                      for p in early.points], "flags": list(early.flags)}
+    if locus is None:
+        return {**out, "failed": why}
+    return {**out, "phi_lin": locus.phi_lin, "phi_lin_ci": _ci(locus.phi_lin_interval),
+            "cohesion": locus.cohesion, "cohesion_ci": _ci(locus.cohesion_interval)}
 
 
 def plot_loci(results, tests, path):
@@ -275,21 +314,32 @@ def main(argv=None):
     arguments.add_argument("--max-strain", type=real(0.5, 50), default=None,
                            help="most preshear strain to reach a critical state (default: "
                                 f"{REPLICATED_SETTINGS['max_strain']:g})")
-    arguments.add_argument("--failure-strain", type=real(0, 2, low_open=True), default=None,
+    arguments.add_argument("--failure-strain", type=real(0, 2, low_open=True),
+                           default=PROTOCOL["failure_strain"],
                            help="shear strain of every curve at sigma_sh (default: "
-                                f"{CURVE_SETTINGS['failure_strain']:g})")
-    arguments.add_argument("--failure-window", type=strain_window, default=None,
+                                "%(default)g)")
+    arguments.add_argument("--failure-window", type=strain_window,
+                           default=PROTOCOL["failure_window"],
                            help="A,B: the strain window of the failure stress, 0 <= A < B <= "
                                 "the failure strain (default: "
-                                f"{FAILURE_WINDOW[0]:g},{FAILURE_WINDOW[1]:g})")
-    arguments.add_argument("--rest", type=real(1, 1e4), default=None,
+                                f"{PROTOCOL['failure_window'][0]:g},"
+                                f"{PROTOCOL['failure_window'][1]:g})")
+    arguments.add_argument("--rest", type=real(1, 1e4), default=PROTOCOL["relax_contacts"],
                            help="contact times of rest at sigma_sh before the shear (default: "
-                                f"{CURVE_SETTINGS['relax_contacts']:g})")
+                                "%(default)g)")
+    arguments.add_argument("--unload-speed", type=real(0, 1, low_open=True),
+                           default=PROTOCOL["unload_speed"],
+                           help="the reverse rate of the unload, as a fraction of the shear "
+                                "rate, 0 < F <= 1 (default: %(default)g)")
+    arguments.add_argument("--tau-pre", choices=("continuation", "record"),
+                           default=PROTOCOL["tau_pre"],
+                           help="tau_pre as the window mean of the preshear continued from "
+                                "every snapshot, or as the steady record's mean (default: "
+                                "%(default)s)")
     add_run_options(arguments, store=True)
     options = arguments.parse_args(argv)
-    failure_strain = (options.failure_strain if options.failure_strain is not None
-                      else CURVE_SETTINGS["failure_strain"])
-    window = options.failure_window if options.failure_window is not None else FAILURE_WINDOW
+    failure_strain = options.failure_strain
+    window = options.failure_window
     if not window[1] <= failure_strain:
         arguments.error(f"argument --failure-window: {window[0]:g},{window[1]:g} is not "
                         f"allowed: must end at or before the failure strain {failure_strain:g}")
@@ -305,13 +355,13 @@ def main(argv=None):
     critical = dict(QUICK_CRITICAL if options.quick else {})
     if options.max_strain is not None:
         critical["max_strain"] = options.max_strain
-    curve = {key: value for key, value in (("failure_strain", options.failure_strain),
-                                           ("relax_contacts", options.rest))
-             if value is not None}
+    curve = {"failure_strain": failure_strain, "relax_contacts": options.rest,
+             "unload_speed": options.unload_speed}
+    references = options.tau_pre == "continuation"
     loci = [preparation_specs(law, **settings, **critical) for law in options.laws]
     with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
-        runs_by_law = dict(zip(options.laws, replicated_runs(runner, loci, FRACTIONS,
-                                                             failure_window=window, **curve)))
+        runs_by_law = dict(zip(options.laws, replicated_runs(
+            runner, loci, FRACTIONS, failure_window=window, references=references, **curve)))
     results, tests = {}, {}
     for name, runs in runs_by_law.items():
         locus, why = evaluate_replicated(runs.test) if runs.test is not None else \
@@ -320,6 +370,9 @@ def main(argv=None):
             tests[name] = runs.test
         results[name] = law_result(runs, locus, why, particles=settings["particles"],
                                    inertial=settings["inertial"], kappa_s=settings["kappa_s"])
+        if runs.test is not None and tuple(window) != EARLY_WINDOW and \
+                failure_strain >= EARLY_WINDOW[1]:
+            results[name]["early_window"] = early_reading(runs)
         print(f"{name}: phi_lin = {locus.phi_lin:.1f} deg, c = {locus.cohesion:.0f} Pa, "
               f"{len(results[name]['flags'])} flags" if locus else f"{name}: no locus ({why})")
     out = output_folder(options.out)    # the runs are in OUT/runs; the results only now
@@ -339,7 +392,7 @@ def main(argv=None):
                                 "quick": options.quick,
                                 "thickness_convention": "L_z = mean diameter"},
         "protocol": {**REPLICATED_SETTINGS, **CURVE_SETTINGS, **critical, **curve,
-                     "failure_window": window},
+                     "failure_window": window, "tau_pre": options.tau_pre},
         "markdown": table, "wall_seconds": elapsed,
         "runs": {"computed": runner.computed, "reused": runner.reused}})
     print(table)

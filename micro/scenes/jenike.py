@@ -44,7 +44,8 @@ and the motion window of :mod:`micro.scenes.jenike_shear` read more at each one)
 
 :func:`jenike_cell` returns a :class:`JenikeCell` (scene and :class:`JenikeGeometry`), which
 implements the cell protocol (:class:`micro.scenes.cell.Cell`): a fresh or continued engine, a
-new lid stress (:meth:`JenikeCell.with_normal_stress`), consolidation with the ring at rest and
+new lid stress (:meth:`JenikeCell.with_normal_stress`), the unload of the shear force by a
+reversed drive (:meth:`JenikeCell.unload`), consolidation with the ring at rest and
 shear by a strain u / h_s into a :class:`~micro.scenes.cell.ShearRecord`
 (:meth:`JenikeCell.shear`; :meth:`JenikeCell.travel` drives by a displacement and returns every
 reading).
@@ -446,6 +447,28 @@ class JenikeCell:
         set_drive(engine, self.geometry, 0.0)
         engine.advance(int(positive("steps", steps)), observe=False)
         return engine
+
+    def unload(self, engine: Engine, *, fraction: float = 0.05, max_travel: float = 1.0,
+               speed: float = 1.0, samples_per_diameter: int = 20) -> tuple[Engine, float]:
+        """Unload the shear force before the lid stress is reduced (ASTM D6128): drive the
+        upper ring back at ``speed`` v (0 < speed <= 1), reading tau after every
+        d / ``samples_per_diameter`` of reverse travel, until tau <= ``fraction`` of its value
+        at the start (at most ``max_travel`` mean diameters); the ring is left at rest.
+        Returns (``engine``, advanced in place, the reverse strain = reverse travel / h_s)."""
+        in_range("speed", speed, 0.0, 1.0, low_open=True)
+        g = self.geometry
+        start = self.reading(engine)
+        chunk = max(1, int(g.diameter / (speed * g.drive_velocity * engine.scene.dt)
+                           / int(positive("samples_per_diameter", samples_per_diameter))))
+        set_drive(engine, g, -speed * g.drive_velocity)
+        reading = start
+        while start.shear_displacement - reading.shear_displacement < max_travel * g.diameter:
+            engine.advance(chunk, observe=False)
+            reading = self.reading(engine)
+            if reading.tau <= fraction * start.tau:
+                break
+        set_drive(engine, g, 0.0)
+        return engine, (start.shear_displacement - reading.shear_displacement) / g.shear_zone_height
 
     def shear(self, engine: Engine, strain: float, samples: int) -> ShearRecord:
         """Drive the ring a further u = ``strain`` h_s, read in chunks of max(1, int(u /

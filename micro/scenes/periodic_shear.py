@@ -81,21 +81,27 @@ class ShearCell:
         return with_normal_stress(still, target, shear_rate=self.shear_rate)
 
     def unload(self, engine: Engine, *, fraction: float = 0.05, max_strain: float = 0.05,
-               chunk: float = 0.002) -> tuple[Engine, float]:
+               chunk: float = 0.002, speed: float = 1.0) -> tuple[Engine, float]:
         """Unload the shear stress before the normal stress is reduced (as the Jenike and ring
-        shear tests do): shear backwards (rate -gamma_dot) in chunks of ``chunk`` strain until
-        tau = -sigma_xy <= ``fraction`` of its value at the start, at most ``max_strain``;
-        returns (an engine at the cell's forward rate continuing that state, the reverse strain
-        it took). The height servo stays on at the engine's target."""
+        shear tests do): shear backwards at the rate -``speed`` gamma_dot (0 < speed <= 1),
+        reading tau = -sigma_xy every ``chunk`` / gamma_dot seconds (``chunk`` speed of
+        reverse strain), until tau <= ``fraction`` of its value at the start, at most
+        ``max_strain`` of reverse strain; returns (an engine at the cell's forward rate
+        continuing that state, the reverse strain it took). The height servo stays on at the
+        engine's target. A slower reversal needs less reverse strain: 0.010 at speed 0.1
+        against 0.030 at speed 1 on eight 2,000-disc kc = 2e8 critical states at I = 1e-2
+        (docs/physics.md section 8)."""
+        in_range("speed", speed, 0.0, 1.0, low_open=True)
         target = engine.scene.lees_edwards.normal_stress
         engine.advance(1, observe=True)
         start = float(-engine.stress()[0, 1])
-        back = with_normal_stress(engine, target, shear_rate=-self.shear_rate)
+        rate = speed * self.shear_rate
+        back = with_normal_stress(engine, target, shear_rate=-rate)
         steps = max(int(round(chunk / (self.shear_rate * back.scene.dt))), 1)
         reversed_strain = 0.0
         while reversed_strain < max_strain:
             back.advance(steps, observe=True)
-            reversed_strain += steps * self.shear_rate * back.scene.dt
+            reversed_strain += steps * rate * back.scene.dt
             if -back.stress()[0, 1] <= fraction * start:
                 break
         return with_normal_stress(back, target, shear_rate=self.shear_rate), reversed_strain

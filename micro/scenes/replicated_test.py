@@ -10,13 +10,18 @@ For each preparation (one cell per independent packing):
    (measured on 100-disc kc = 8e8 cells at I = 1e-2: tau_int about 0.025 strain for tau and
    0.04 for the height, so a 0.5 window holds only 3-5 blocks of 4 tau_int).
 2. **Snapshots**: the state at detection and after every further ``snapshot_spacing`` of
-   steady shear, ``snapshots`` in all; tau_pre and sigma_pre are the means of the whole steady
-   record (the critical window plus the snapshot stretch), with block standard errors
-   (:func:`micro.scenes.series_statistics.trend`).
+   steady shear, ``snapshots`` in all; sigma_pre is the mean of the whole steady record (the
+   critical window plus the snapshot stretch). tau_pre is either that record's mean, with
+   block standard errors (:func:`micro.scenes.series_statistics.trend`), or - with
+   **references** - the same statistic as the points on the continued steady preshear: from
+   every snapshot the shear simply goes on at sigma_pre (no unload, no rest) for
+   ``failure_strain``, and tau_pre is the window mean of step 4 over those curves (the same
+   snapshots, the same strains, the same estimator as the points).
 3. **Points** from every snapshot, at every target sigma of ``shear_sigmas`` and at the
    **control** sigma_sh = sigma_pre, each through the same steps: unload the shear stress
    (:meth:`ShearCell.unload <micro.scenes.periodic_shear.ShearCell.unload>`: reversed shear
-   until tau is about 0; a cell without that method is flagged), aim the normal stress at
+   until tau is about 0, at ``unload_speed`` times the shear rate; a cell without that method
+   is flagged), aim the normal stress at
    sigma_sh and hold the cell still for ``relax_contacts`` contact times, then shear for
    ``failure_strain``. The curves of one sigma (all preparations and snapshots) share a strain
    grid.
@@ -28,7 +33,9 @@ For each preparation (one cell per independent packing):
    means when there are >= 2 preparations, else over the snapshots (snapshots of one
    preparation are correlated: say so with one preparation).
 5. **Checks, as flags** (strings; a physical outcome, never an exception): the control's
-   interval does not contain tau_pre (the estimator or the protocol is biased); the preshear
+   interval does not contain tau_pre (the estimator or the protocol is biased; with references
+   the paired excess control - reference per snapshot is reported too, its interval as a
+   point's, and flagged when that interval excludes 0); the preshear
    point lies more than 2 combined standard errors off the line through the points (either
    side); tau was not unloaded; a point at sigma_sh < sigma_pre lies above tau_pre by more
    than 2 combined standard errors (by any amount where a point has no standard error).
@@ -94,7 +101,10 @@ class ReplicatedTest:
     preshear point from the weighted line through the points in combined standard errors and
     that standard error [Pa] (None with fewer than two points), the ensemble curves per target
     sigma ({sigma: (strain grid, curves (n, samples))}), the reverse strains of the unloading,
-    and the wall time [s]."""
+    the wall time [s], how tau_pre was read ("record": the steady record's mean; "continuation":
+    the window mean of the continued preshear from the snapshots, module docstring step 2),
+    the steady record's mean tau_pre_record [Pa] either way, and with references the paired
+    excess of the control over them (mean, 95 % interval) [Pa]."""
 
     sigma_pre: float
     tau_pre: float
@@ -110,6 +120,9 @@ class ReplicatedTest:
     curves: dict = field(repr=False)
     unload_strains: tuple[float, ...] = ()
     seconds: float = 0.0
+    tau_pre_statistic: str = "record"
+    tau_pre_record: float = math.nan
+    control_excess: tuple[float, float, float] | None = None
 
     @property
     def shear_points(self) -> list[tuple[float, float]]:
@@ -183,21 +196,33 @@ def preshear_to_critical_state(cell: Cell, *, snapshots: int = 4,
 
 
 def shear_curve(cell: Cell, arrays: dict, sigma: float, *, failure_strain: float = 0.15,
-                samples: int = 60, relax_contacts: float = 100.0) -> ShearCurve:
+                samples: int = 60, relax_contacts: float = 100.0,
+                unload_speed: float = 1.0) -> ShearCurve:
     """Step 3 of the module docstring from the snapshot ``arrays`` at sigma_sh = ``sigma``
-    [Pa]: unload tau (where the cell can), aim the normal stress at ``sigma``, hold still for
-    ``relax_contacts`` contact times, shear ``failure_strain``."""
+    [Pa]: unload tau (where the cell can, reversing at ``unload_speed`` times the shear rate),
+    aim the normal stress at ``sigma``, hold still for ``relax_contacts`` contact times, shear
+    ``failure_strain``."""
     engine = cell.engine(arrays)
     unload = getattr(cell, "unload", None)
     reversed_strain = math.nan
     if unload is not None:
-        engine, reversed_strain = unload(engine)
+        engine, reversed_strain = unload(engine, speed=unload_speed)
     engine = cell.with_normal_stress(engine, sigma)
     engine = cell.consolidate(engine, int(relax_contacts * cell.scene.steps_per_contact))
     record = cell.shear(engine, failure_strain, samples)
     return ShearCurve(strain=record.strain - record.strain[0], tau=record.tau,
                       sigma=record.sigma, reversed_strain=float(reversed_strain),
                       height=record.height)
+
+
+def continued_preshear(cell: Cell, arrays: dict, *, failure_strain: float = 0.15,
+                       samples: int = 60) -> ShearCurve:
+    """A reference curve (module docstring, step 2): the steady preshear of the snapshot
+    ``arrays`` continued for ``failure_strain`` at sigma_pre, without unload or rest
+    (reversed_strain 0)."""
+    record = cell.shear(cell.engine(arrays), failure_strain, samples)
+    return ShearCurve(strain=record.strain - record.strain[0], tau=record.tau,
+                      sigma=record.sigma, reversed_strain=0.0, height=record.height)
 
 
 def _interval(values: np.ndarray) -> tuple[float, float, tuple[float, float]]:
@@ -226,11 +251,13 @@ def replicated_yield_test(cells, shear_sigmas, *, snapshots: int = 4,
                           relax_contacts: float = 100.0, max_strain: float = 4.0,
                           chunk_strain: float = 0.1, samples_per_chunk: int = 50,
                           critical_window: float = 1.0, min_strain: float = 1.0,
-                          min_blocks: int = 5, workers: int = 1) -> ReplicatedTest:
+                          min_blocks: int = 5, unload_speed: float = 1.0,
+                          references: bool = False, workers: int = 1) -> ReplicatedTest:
     """The replicated shear test on ``cells`` (one cell per preparation, or one cell), each
     presheared at its sigma (all equal), at the targets ``shear_sigmas`` (< sigma_pre) plus the
     control (module docstring): :func:`preshear_to_critical_state` per cell, :func:`shear_curve`
-    per snapshot and target on ``workers`` threads, then :func:`assemble`. (The studies run the
+    per snapshot and target (and with ``references`` :func:`continued_preshear` per snapshot)
+    on ``workers`` threads, then :func:`assemble`. (The studies run the
     same two steps as separate stored runs: ``studies.pipeline.runs``.)"""
     start_time = time.perf_counter()
     cells = list(cells) if isinstance(cells, (list, tuple)) else [cells]
@@ -252,12 +279,17 @@ def replicated_yield_test(cells, shear_sigmas, *, snapshots: int = 4,
         chunk_strain=chunk_strain, samples_per_chunk=samples_per_chunk,
         critical_window=critical_window, min_strain=min_strain, min_blocks=min_blocks)
         for cell in cells]
-    tasks = [(cell, snapshot, sigma) for sigma in targets
+    tasks = [(cell, snapshot, sigma) for sigma in targets + ([None] if references else [])
              for cell, preshear in zip(cells, preshears) for snapshot in preshear.snapshots]
 
     def curve(task):
-        return shear_curve(*task, failure_strain=failure_strain, samples=samples,
-                           relax_contacts=relax_contacts)
+        cell, snapshot, sigma = task
+        if sigma is None:
+            return continued_preshear(cell, snapshot, failure_strain=failure_strain,
+                                      samples=samples)
+        return shear_curve(cell, snapshot, sigma, failure_strain=failure_strain,
+                           samples=samples, relax_contacts=relax_contacts,
+                           unload_speed=unload_speed)
 
     if workers > 1:
         with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="replica") as pool:
@@ -268,6 +300,7 @@ def replicated_yield_test(cells, shear_sigmas, *, snapshots: int = 4,
     return assemble(preshears, [curves[k * per_target:(k + 1) * per_target]
                                 for k in range(len(targets))], targets,
                     failure_window=failure_window,
+                    references=curves[len(targets) * per_target:] if references else None,
                     seconds=time.perf_counter() - start_time)
 
 
@@ -281,17 +314,19 @@ def check_targets(shear_sigmas, sigma_pre: float) -> list[float]:
     return sigmas + [float(sigma_pre)]
 
 
-def assemble(preshears, curves, targets, *, failure_window=(0.03, 0.12),
+def assemble(preshears, curves, targets, *, failure_window=(0.03, 0.12), references=None,
              seconds: float = 0.0) -> ReplicatedTest:
     """Steps 4-5 of the module docstring: the :class:`ReplicatedTest` of the presheared
     preparations ``preshears`` (:class:`SteadyPreshear`, P of them, K snapshots each) and
     ``curves``: per target of ``targets`` (the shear sigmas, then the control sigma_pre, as
     :func:`check_targets` gives them) the P x K :class:`ShearCurve` s, preparation by
-    preparation, snapshot by snapshot."""
+    preparation, snapshot by snapshot; ``references`` (None, or the P x K continued preshears
+    of :func:`continued_preshear` in the same order) read tau_pre by the points' statistic."""
     preparations = len(preshears)
     snapshots = len(preshears[0].snapshots)
     if len(curves) != len(targets) or any(len(group) != preparations * snapshots
-                                          for group in curves):
+                                          for group in curves) or \
+            (references is not None and len(references) != preparations * snapshots):
         raise ParameterError("curves", [len(group) for group in curves],
                              f"{len(targets)} groups of {preparations} x {snapshots} curves")
     # the window is checked against the shear strain where the curves are made (their last
@@ -300,7 +335,16 @@ def assemble(preshears, curves, targets, *, failure_window=(0.03, 0.12),
     steady_tau = [trend(p.strain, p.tau) for p in preshears]
     sigma_pre = float(np.mean([p.sigma.mean() for p in preshears]))
     tau_pre_values = tuple(float(line.mean) for line in steady_tau)
-    if preparations >= 2:
+    tau_pre_record = float(np.mean(tau_pre_values))
+    reference_values = None
+    if references is not None:
+        grid = references[0].strain
+        reference_values = window_failure(
+            grid, np.array([np.interp(grid, c.strain, c.tau) for c in references]),
+            (a, b)).per_replicate.reshape(preparations, snapshots)
+        tau_pre, tau_pre_error, tau_pre_interval = _interval(reference_values)
+        tau_pre_values = tuple(float(v) for v in reference_values.mean(axis=1))
+    elif preparations >= 2:
         tau_pre, tau_pre_error, tau_pre_interval = _interval(np.array(tau_pre_values)[:, None])
     else:
         (line,) = steady_tau
@@ -330,6 +374,13 @@ def assemble(preshears, curves, targets, *, failure_window=(0.03, 0.12),
     if any(math.isnan(s) for s in unload_strains):
         flags.append("tau not unloaded before the normal stress was reduced (the cell has no "
                      "unload step)")
+    excess = None
+    if reference_values is not None:
+        mean, _, (low, high) = _interval(control_point.values - reference_values)
+        excess = (mean, low, high)
+        if not low <= 0.0 <= high:           # NaN (one unit): not a finding
+            flags.append(f"control point differs from its paired references: excess "
+                         f"{mean:+.4g} Pa, interval [{low:.4g}, {high:.4g}]")
     lo, hi = control_point.tau_interval
     if not lo <= tau_pre <= hi:
         flags.append(f"control point misses tau_pre: {control_point.tau:.4g} Pa, interval "
@@ -349,9 +400,12 @@ def assemble(preshears, curves, targets, *, failure_window=(0.03, 0.12),
                      "are correlated (too narrow)")
     return ReplicatedTest(sigma_pre=sigma_pre, tau_pre=tau_pre, tau_pre_error=tau_pre_error,
                           tau_pre_interval=tau_pre_interval, tau_pre_values=tau_pre_values,
-                          preshear_offset=off, preshear_spread=spread, critical=tuple(p.critical for p in preshears), points=tuple(points),
+                          preshear_offset=off, preshear_spread=spread,
+                          critical=tuple(p.critical for p in preshears), points=tuple(points),
                           control=control_point, flags=tuple(flags), curves=ensemble,
-                          unload_strains=unload_strains, seconds=float(seconds))
+                          unload_strains=unload_strains, seconds=float(seconds),
+                          tau_pre_statistic="record" if references is None else "continuation",
+                          tau_pre_record=tau_pre_record, control_excess=excess)
 
 
 def _preshear_offset(points, sigma_pre, tau_pre, tau_pre_error):

@@ -17,6 +17,7 @@ from macro.materials import MohrCoulomb, compression_strength
 from studies.cross_scale.analysis import (curve_dilatancy, mean_interval, moduli,
                                           parameter_estimates, peak_stress, replicate_interval,
                                           verdict, window_stress)
+from studies.cross_scale.jenike import WINDOW_DIAMETERS, jenike_predictions, jenike_spec
 from studies.cross_scale.runs import biaxial_spec
 from studies.pipeline.runs import (FAILURE_WINDOW, critical_preshear_spec, evaluate_replicated,
                                    replicated_runs)
@@ -38,8 +39,11 @@ class CheckSettings:
     fraction) and consolidation ("sigma_1": isotropically at the steady-state major principal
     stress of the shear test's Mohr circle, the consolidation stress of its unconfined yield
     strength sigma_c, as a uniaxial tester consolidates; "sigma_pre": at the preshear normal
-    stress); ``confinement``: the boxes' sigma_3 as fractions of sigma_pre; the FEM's elements over the specimen height; the first seed; sigma_pre [Pa];
-    ``critical``: settings of the critical-state test (the quick modes' shorter one)."""
+    stress); ``confinement``: the boxes' sigma_3 as fractions of sigma_pre; the FEM's
+    elements over the specimen height; the first seed; sigma_pre [Pa]; ``critical``: settings
+    of the critical-state test (the quick modes' shorter one); the DEM Jenike cells
+    (:mod:`studies.cross_scale.jenike`; 0: none): seeds, discs, sigma_sh as fractions of
+    sigma_pre, preshear and shear travel [d], at the periodic test's inertial number."""
 
     particles: int
     box_particles: int
@@ -57,6 +61,11 @@ class CheckSettings:
     seed: int = 1
     sigma_pre: float = 3e3
     critical: dict = field(default_factory=dict)
+    jenike_cells: int = 0
+    jenike_particles: int = 1000
+    jenike_fractions: tuple = (0.4, 0.8)
+    jenike_preshear_travel: float = 15.0
+    jenike_shear_travel: float = 3.0
 
     def to_dict(self) -> dict:
         return {**asdict(self), "fractions": FRACTIONS,
@@ -98,6 +107,17 @@ def dem_runs(runner, law: dict, settings: CheckSettings):
     done = runner.map(boxes)
     b = settings.boxes
     return runs, {s3: done[i * b:(i + 1) * b] for i, s3 in enumerate(sigmas)}
+
+
+def jenike_runs(runner, law: dict, settings: CheckSettings) -> list:
+    """The DEM Jenike cells of the check (``settings.jenike_cells`` seeds; none: [])."""
+    specs = [jenike_spec(**law, particles=settings.jenike_particles, seed=settings.seed + k,
+                         inertial=settings.inertial, kappa_s=settings.kappa_s,
+                         sigma_pre=settings.sigma_pre, fractions=settings.jenike_fractions,
+                         preshear_travel=settings.jenike_preshear_travel,
+                         shear_travel=settings.jenike_shear_travel)
+             for k in range(settings.jenike_cells)]
+    return runner.map(specs) if specs else []
 
 
 def parameters_of(estimates, boxes, perturb):
@@ -187,7 +207,7 @@ def predictions_of(parameters, estimates, boxes, ny, platens, out):
 
 def plot_predictions(predictions, path):
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    rows = [p for p in predictions if "dem" in p]
+    rows = [p for p in predictions if "dem" in p and p["test"] == "biaxial"]
     s3 = np.array([p["sigma_3"] for p in rows])
     shift_scale = max(float(s3.max()), 1.0) if s3.size else 1.0
     for key, colour, label, shift in (("dem", "C0", "DEM boxes (mean, 95 %)", -0.01),
@@ -216,6 +236,30 @@ def plot_curves(boxes, fem_runs, path):
     _save(fig, ax, "axial strain [-]", "sigma_1 [Pa]", path)
 
 
+def plot_jenike(results, fem_runs, path):
+    """tau and the lid's rise against the ring travel at each sigma_sh: every DEM cell thin,
+    the FEM split box dashed; the reading window shaded."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    good = [r for r in results if "failed" not in r]
+    for k, fraction in enumerate(sorted(fem_runs, key=float)):
+        for j, r in enumerate(good):
+            point, d = r["points"][fraction], r["diameter"]
+            u = np.asarray(point["travel"]) / d
+            axes[0].plot(u, point["tau"], color=f"C{k}", lw=0.7, alpha=0.6,
+                         label=f"DEM, sigma_sh = {fraction} sigma_pre" if j == 0 else None)
+            axes[1].plot(u, (np.asarray(point["lid_height"]) - point["start_lid_height"]) / d,
+                         color=f"C{k}", lw=0.7, alpha=0.6)
+        fem, d = fem_runs[fraction], good[0]["diameter"]
+        axes[0].plot(fem.displacement / d, fem.tau, color=f"C{k}", lw=2, ls="--")
+        axes[1].plot(fem.displacement / d, fem.lid_rise / d, color=f"C{k}", lw=2, ls="--")
+    for axis in axes:
+        axis.axvspan(*WINDOW_DIAMETERS, color="0.9")
+    axes[0].plot([], [], "k--", lw=2, label="FEM")
+    axes[1].set_xlabel("ring travel u / d [-]")
+    axes[1].set_ylabel("lid rise / d [-]")
+    _save(fig, axes[0], "ring travel u / d [-]", "tau [Pa]", path)
+
+
 def _save(fig, ax, xlabel, ylabel, path):
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
@@ -227,11 +271,13 @@ def _save(fig, ax, xlabel, ylabel, path):
 
 
 
-def evaluate_check(runs, boxes, settings: CheckSettings, out, *, perturb: float = 1.0) -> dict:
+def evaluate_check(runs, boxes, settings: CheckSettings, out, *, perturb: float = 1.0,
+                   jenike=()) -> dict:
     """The check's results (docs/cross_scale.md section 4: ``parameters``, ``predictions``,
-    ``passed``, ``why_not``, ``shear_test``, ``biaxial``), writing ``predictions.png``,
-    ``curves.png`` and ``fem_biaxial_<sigma_3>.vtu`` into ``out``. No test, or a locus without
-    a Mohr-Coulomb reading, is a result: no predictions, ``passed`` false and why."""
+    ``passed``, ``why_not``, ``shear_test``, ``biaxial``, with ``jenike`` runs also
+    ``jenike``), writing ``predictions.png``, ``curves.png``, ``fem_biaxial_<sigma_3>.vtu``
+    (and ``jenike.png``) into ``out``. No test, or a locus without a Mohr-Coulomb reading, is
+    a result: no predictions, ``passed`` false and why."""
     payload = {"settings": settings.to_dict(), "passed": False, "predictions": [],
                "parameters": None, "why_not": runs.failed}
     if runs.test is None:
@@ -270,6 +316,30 @@ def evaluate_check(runs, boxes, settings: CheckSettings, out, *, perturb: float 
         return payload
     predictions, fem_runs = predictions_of(parameters, estimates, boxes, settings.fem_ny,
                                            settings.platens, out)
+    if jenike:
+        sigma_sh = settings.sigma_pre * min(settings.jenike_fractions)
+        more, jenike_fem = jenike_predictions(parameters, estimates, jenike, settings.fem_ny,
+                                              elastic_for(parameters, sigma_sh))
+        # a diagnostic next to the constant-psi prediction: the periodic test's own psi at
+        # the same sigma_sh (its points lie at the same fractions of sigma_pre)
+        local = {round(p["sigma"] / test.sigma_pre, 1): p["psi"]
+                 for p in payload["shear_test"]["points"]}
+        for row in more:
+            psi_here = local.get(round(row["sigma_sh_fraction"], 1))
+            if row["quantity"] == "lid rise rate" and "dem" in row and psi_here is not None:
+                rate = float(np.tan(np.radians(psi_here)))
+                row.update(periodic_psi_at_sigma=psi_here, tan_periodic_psi_at_sigma=rate,
+                           periodic_psi_inside_dem_ci=bool(
+                               row["dem_ci"][0] <= rate <= row["dem_ci"][1]))
+        predictions = predictions + more
+        payload["jenike"] = [{"failed": r["failed"]} if "failed" in r else
+                             {"width": r["width"], "diameter": r["diameter"],
+                              "dimensionless_groups": r["dimensionless_groups"],
+                              "reverse_travel": {f: p["reverse_travel"]
+                                                 for f, p in r["points"].items()}}
+                             for r in jenike]
+        if jenike_fem:
+            plot_jenike(jenike, jenike_fem, out / "jenike.png")
     payload["predictions"] = predictions
     payload["passed"] = bool(predictions) and all(p.get("passed", False) for p in predictions)
     plot_predictions(predictions, out / "predictions.png")
@@ -282,7 +352,13 @@ def summary_lines(payload) -> list[str]:
     """One line per prediction: DEM and FEM with intervals, the difference, holds or fails."""
     lines = []
     for p in payload["predictions"]:
-        if "failed" in p:
+        if p["test"] == "jenike":
+            where = f"Jenike, sigma_sh = {p['sigma_sh_fraction']:g} sigma_pre, {p['quantity']}"
+            lines.append(f"{where}: no prediction ({p['failed']})" if "failed" in p else
+                         f"{where}: DEM {p['dem']:.4g} {_ci(p['dem_ci'], '.3g')}, FEM "
+                         f"{p['fem']:.4g} {_ci(p['fem_ci'], '.3g')}, "
+                         f"{'holds' if p['passed'] else 'fails'}")
+        elif "failed" in p:
             lines.append(f"sigma_3 = {p['sigma_3']:6.0f} Pa: no prediction ({p['failed']})")
         else:
             lines.append(f"sigma_3 = {p['sigma_3']:6.0f} Pa: DEM {p['dem']:8.0f} Pa "
@@ -292,5 +368,5 @@ def summary_lines(payload) -> list[str]:
     return lines
 
 
-def _ci(ci):
-    return "[-]" if ci is None else f"[{ci[0]:.0f}, {ci[1]:.0f}]"
+def _ci(ci, form=".0f"):
+    return "[-]" if ci is None else f"[{ci[0]:{form}}, {ci[1]:{form}}]"

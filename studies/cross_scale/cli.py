@@ -1,11 +1,13 @@
-"""Study: the continuum model, fitted on the periodic shear test, predicts DEM biaxial boxes.
+"""Study: the continuum model, fitted on the periodic shear test, predicts DEM biaxial boxes
+and DEM Jenike cells.
 
 The Mohr-Coulomb continuum, its parameters measured on the periodic shear cell, forecasts
-biaxial boxes it never saw (docs/cross_scale.md).
+biaxial boxes and Jenike cells it never saw (docs/cross_scale.md).
 
 ``python -m studies.cross_scale [--quick] [--law kc2e8] [--particles N] [--box-particles N]
-[--preparations P] [--snapshots K] [--boxes B] [--seed S] [--perturb-cohesion F] [--fem-ny N]
-[--workers N] [--scheduler ADDRESS] [--fresh] --out DIR``
+[--preparations P] [--snapshots K] [--boxes B] [--jenike-cells J] [--jenike-particles N]
+[--seed S] [--perturb-cohesion F] [--fem-ny N] [--workers N] [--scheduler ADDRESS] [--fresh]
+--out DIR``
 
 1. The replicated shear test of one Table 1 law on the periodic cell at sigma_pre = 3 kPa (the
    runs of :mod:`studies.yield_locus`): the points, and the dilatancy angle of every curve over
@@ -19,12 +21,16 @@ biaxial boxes it never saw (docs/cross_scale.md).
 4. The FEM biaxial (:func:`macro.biaxial.run_biaxial`, the DEM boxes' platens) at each
    sigma_3 with the parameters: the predicted peak with its interval; a prediction holds or not
    by the rule of :mod:`studies.cross_scale.analysis`.
+5. J DEM Jenike cells (:mod:`studies.cross_scale.jenike`): preshear at sigma_pre, then from
+   the end state the periodic test's steps at 0.4 and 0.8 sigma_pre; the FEM split box of the
+   same width, height and wall conditions predicts the shear stress at failure and the lid's
+   rise rate (the dilatancy), each with its interval.
 
 ``--perturb-cohesion F`` multiplies the fitted c by F (every draw too): the check must fail at
 F = 1.5, or it could not detect a biased cohesion. Every DEM run is stored in ``OUT/runs``
 (resumable). Writes ``results.json`` (``parameters``, ``predictions``, ``passed``, the DEM
-measurements, settings, dimensionless groups), ``predictions.png``, ``curves.png`` and
-``fem_biaxial_<sigma_3>.vtu`` (the FEM fields at each sigma_3). A locus the continuum cannot
+measurements, settings, dimensionless groups), ``predictions.png``, ``curves.png``,
+``jenike.png`` and ``fem_biaxial_<sigma_3>.vtu`` (the FEM fields at each sigma_3). A locus the continuum cannot
 carry (rejected, or c < 0) is a result: no predictions, ``passed`` false and why.
 """
 
@@ -35,7 +41,8 @@ import time
 
 from micro.cli import integer, real
 from micro.contact.presets import DEFAULT_F0, TABLE1
-from studies.cross_scale.check import CheckSettings, dem_runs, evaluate_check, summary_lines
+from studies.cross_scale.check import (CheckSettings, dem_runs, evaluate_check, jenike_runs,
+                                       summary_lines)
 from studies.pipeline.runs import QUICK_CRITICAL
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
@@ -43,7 +50,7 @@ from studies.yield_locus import LAWS, SIGMA_PRE
 
 BOX_INERTIAL = 1e-3
 #: the files a run writes into ``--out`` (deleted first; ``runs/`` is kept)
-OWNED = ("results.json", "predictions.png", "curves.png", "fem_biaxial_*.vtu")
+OWNED = ("results.json", "predictions.png", "curves.png", "fem_biaxial_*.vtu", "jenike.png")
 
 
 def law_choice(text: str) -> str:
@@ -91,12 +98,21 @@ def options_of(argv):
                                 "steady-state major principal stress sigma_1 (as a uniaxial "
                                 "tester consolidates for sigma_c) or its sigma_pre (default: "
                                 "%(default)s)")
+    arguments.add_argument("--jenike-cells", type=integer(0, 64), default=None,
+                           help="DEM Jenike cells (seeds) whose shear stress and lid rise at "
+                                "0.4 and 0.8 sigma_pre the FEM split box predicts; 0: none, "
+                                "else >= 2 (default 4; quick 2)")
+    arguments.add_argument("--jenike-particles", type=integer(91, 20000), default=None,
+                           help="discs of a Jenike cell, >= 91 (default 1000; quick 120)")
     arguments.add_argument("--fem-ny", type=integer(2, 64), default=None,
                            help="FEM elements over the specimen height, even (default 8; quick 4)")
     add_run_options(arguments, store=True)
     options = arguments.parse_args(argv)
     if options.fem_ny is not None and options.fem_ny % 2:
         arguments.error(f"argument --fem-ny: {options.fem_ny} is not allowed: must be even")
+    if options.jenike_cells == 1:
+        arguments.error("argument --jenike-cells: 1 is not allowed: must be 0 or >= 2 (an "
+                        "interval needs two cells)")
     return options
 
 
@@ -111,13 +127,19 @@ def main(argv=None):
         fem_ny=options.fem_ny or by_mode(options, 8, 4), box_inertial=options.box_inertial,
         platens=options.platens, box_fill=options.box_fill,
         box_consolidation=options.box_consolidation, seed=options.seed,
-        sigma_pre=SIGMA_PRE, critical=dict(QUICK_CRITICAL if options.quick else {}))
+        sigma_pre=SIGMA_PRE, critical=dict(QUICK_CRITICAL if options.quick else {}),
+        jenike_cells=by_mode(options, 4, 2) if options.jenike_cells is None
+        else options.jenike_cells,
+        jenike_particles=options.jenike_particles or by_mode(options, 1000, 120),
+        jenike_preshear_travel=by_mode(options, 15.0, 4.0))
     law = {**TABLE1[LAWS[options.law]], "f0": DEFAULT_F0, "mu": 0.5, "restitution": 0.5}
     with Runner.from_options(options, store=options.out / "runs",
                              progress="DEM runs") as runner:
         runs, boxes = dem_runs(runner, law, settings)
+        jenike = jenike_runs(runner, law, settings)
     out = output_folder(options.out, OWNED)
-    payload = evaluate_check(runs, boxes, settings, out, perturb=options.perturb_cohesion)
+    payload = evaluate_check(runs, boxes, settings, out, perturb=options.perturb_cohesion,
+                             jenike=jenike)
     payload["settings"].update(law=options.law, quick=options.quick)
     payload["wall_seconds"] = time.perf_counter() - start
     payload["runs"] = {"computed": runner.computed, "reused": runner.reused}

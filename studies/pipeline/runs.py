@@ -53,8 +53,8 @@ from micro.dem.state import State
 from micro.scenes.periodic_shear import ShearCell, periodic_shear_cell
 from micro.scenes.protocol import CriticalState
 from micro.scenes.replicated_test import (ReplicatedTest, ShearCurve, SteadyPreshear, assemble,
-                                          check_targets, preshear_to_critical_state,
-                                          shear_curve)
+                                          check_targets, continued_preshear,
+                                          preshear_to_critical_state, shear_curve)
 from micro.scenes.yield_test import presheared, shear_point
 from micro.validation import ParameterError
 from studies.runner import Runner, RunSpec
@@ -214,7 +214,8 @@ REPLICATED_SETTINGS = {"snapshot_spacing": 0.2, "max_strain": 4.0, "critical_win
 #: the quick mode's shorter critical-state test (a 0.6 strain window after at least 0.6 with 3
 #: blocks: a chain check in small cells, not a measurement)
 QUICK_CRITICAL = {"critical_window": 0.6, "min_strain": 0.6, "min_blocks": 3}
-CURVE_SETTINGS = {"failure_strain": 0.15, "samples": 60, "relax_contacts": 100.0}
+CURVE_SETTINGS = {"failure_strain": 0.15, "samples": 60, "relax_contacts": 100.0,
+                  "unload_speed": 1.0}
 FAILURE_WINDOW = (0.03, 0.12)
 
 
@@ -287,7 +288,9 @@ def packing_measures(engine: Engine) -> dict:
 
 def curve_spec(preshear: RunSpec, snapshot: int, sigma: float, **settings) -> RunSpec:
     """The spec of one shear curve at ``sigma`` [Pa] from snapshot ``snapshot`` of the
-    preparation ``preshear`` (``settings`` override :data:`CURVE_SETTINGS`)."""
+    preparation ``preshear`` (``settings`` override :data:`CURVE_SETTINGS`; ``reference=True``:
+    the continued preshear of :func:`micro.scenes.replicated_test.continued_preshear`, its
+    ``failure_strain`` and ``samples`` only)."""
     return RunSpec("curve", curve_run, {"preshear": preshear.key, "snapshot": snapshot,
                                         "sigma": float(sigma), **CURVE_SETTINGS, **settings})
 
@@ -295,9 +298,15 @@ def curve_spec(preshear: RunSpec, snapshot: int, sigma: float, **settings) -> Ru
 def curve_run(spec: dict, checkpoint: dict) -> dict:
     cell = ShearCell.from_scene(Scene.from_json(checkpoint["scene_json"]))
     try:
-        curve = shear_curve(cell, checkpoint["arrays"], spec["sigma"],
-                            failure_strain=spec["failure_strain"], samples=spec["samples"],
-                            relax_contacts=spec["relax_contacts"])
+        if spec.get("reference"):
+            curve = continued_preshear(cell, checkpoint["arrays"],
+                                       failure_strain=spec["failure_strain"],
+                                       samples=spec["samples"])
+        else:
+            curve = shear_curve(cell, checkpoint["arrays"], spec["sigma"],
+                                failure_strain=spec["failure_strain"], samples=spec["samples"],
+                                relax_contacts=spec["relax_contacts"],
+                                unload_speed=spec["unload_speed"])
     except SimulationDiverged as error:
         return {"failed": f"the DEM diverged at sigma_sh = {spec['sigma']:.0f} Pa: {error}",
                 "cause": "diverged"}
@@ -319,13 +328,15 @@ class ReplicatedRuns:
     included, as results), and either the assembled :class:`ReplicatedTest` or why there is
     none (``failed``); ``seconds``: the runs' worker seconds summed; ``curves``: per target
     (the shear sigmas, then the control) the :class:`ShearCurve` s of the good preparations,
-    preparation by preparation, snapshot by snapshot (None without a test)."""
+    preparation by preparation, snapshot by snapshot (None without a test); ``references``: the
+    continued preshears in the same order, if the test had them."""
 
     preparations: list
     test: ReplicatedTest | None
     failed: str | None
     seconds: float
     curves: list | None = None
+    references: list | None = None
 
     @property
     def good(self) -> list:
@@ -340,20 +351,23 @@ class ReplicatedRuns:
 
 
 def replicated_runs(runner: Runner, loci: list[list[RunSpec]], shear_fractions, *,
-                    failure_window=FAILURE_WINDOW, **settings) -> list[ReplicatedRuns]:
+                    failure_window=FAILURE_WINDOW, references: bool = False,
+                    **settings) -> list[ReplicatedRuns]:
     """The replicated tests of ``loci`` (per locus its preparations' ``critical_preshear``
     specs, one sigma_pre): every preparation, then one curve per good preparation, snapshot
-    and target (``shear_fractions`` x sigma_pre, then the control at sigma_pre; ``settings``
-    of :func:`curve_spec`), all through ``runner``; a locus whose preparations all failed, or
-    one of whose curves diverged, is reported in ``failed``. A failed preparation is left out
-    of its locus (and its reason kept)."""
+    and target (``shear_fractions`` x sigma_pre, then the control at sigma_pre, then with
+    ``references`` the continued preshear that reads tau_pre by the points' statistic;
+    ``settings`` of :func:`curve_spec`), all through ``runner``; a locus whose preparations
+    all failed, or one of whose curves diverged, is reported in ``failed``. A failed
+    preparation is left out of its locus (and its reason kept)."""
     flat = [spec for specs in loci for spec in specs]
     for specs in loci:
         if len({spec.params["sigma_pre"] for spec in specs}) != 1 or \
                 len({spec.params["snapshots"] for spec in specs}) != 1:
             raise ParameterError("loci", [spec.params for spec in specs],
                                  "preparations of one sigma_pre and one snapshot count")
-    per_prep = [spec.params["snapshots"] * (len(shear_fractions) + 1) for spec in flat]
+    groups = len(shear_fractions) + 1 + bool(references)
+    per_prep = [spec.params["snapshots"] * groups for spec in flat]
     runner.expect(len(flat) + sum(per_prep))
     pres = runner.map(flat, prepare=lambda: warm_up(flat[0].params))
     specs, arguments, owner = [], [], []
@@ -363,9 +377,13 @@ def replicated_runs(runner: Runner, loci: list[list[RunSpec]], shear_fractions, 
             continue
         sigma_pre = spec.params["sigma_pre"]
         targets = check_targets([f * sigma_pre for f in shear_fractions], sigma_pre)
-        for t, target in enumerate(targets):
+        for t, target in enumerate(targets + ([sigma_pre] if references else [])):
             for snapshot in range(spec.params["snapshots"]):
-                specs.append(curve_spec(spec, snapshot, target, **settings))
+                specs.append(curve_spec(spec, snapshot, target, **settings)
+                             if t < len(targets) else
+                             curve_spec(spec, snapshot, target, reference=True,
+                                        **{key: value for key, value in settings.items()
+                                           if key in ("failure_strain", "samples")}))
                 arguments.append((specs[-1].params,
                                   {"scene_json": pre["scene_json"],
                                    "arrays": pre["snapshots"][str(snapshot)]}))
@@ -389,10 +407,13 @@ def replicated_runs(runner: Runner, loci: list[list[RunSpec]], shear_fractions, 
         sigma_pre = specs_of_locus[0].params["sigma_pre"]
         targets = check_targets([f * sigma_pre for f in shear_fractions], sigma_pre)
         curves = [[_curve(done[j]) for j in mine if owner[j][1] == t]
-                  for t in range(len(targets))]
-        test = assemble([steady_preshear(pres[k]) for k in good], curves, targets,
-                        failure_window=failure_window, seconds=seconds)
-        out.append(ReplicatedRuns(preparations, test, None, seconds, curves))
+                  for t in range(len(targets) + bool(references))]
+        test = assemble([steady_preshear(pres[k]) for k in good], curves[:len(targets)],
+                        targets, failure_window=failure_window,
+                        references=curves[len(targets)] if references else None,
+                        seconds=seconds)
+        out.append(ReplicatedRuns(preparations, test, None, seconds, curves[:len(targets)],
+                                  curves[len(targets)] if references else None))
     return out
 
 

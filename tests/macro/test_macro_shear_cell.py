@@ -25,6 +25,20 @@ def test_force_displacement_and_limit(run):
     assert s["tau_limit"] == run.tau_limit and s["gap_y"] == 0.5
 
 
+@pytest.mark.parametrize("psi", [0.0, 10.0, 30.0])
+def test_the_lid_rises_by_tan_psi_per_unit_slip(psi):
+    """At the limit the slip is plastic flow in a band at the gap, whose dilatancy lifts the
+    lid by tan psi per unit of shear displacement (closed form of the kinematics). Measured at
+    ny = 4 (L = 60, H = 20, phi = 30 deg): +0.0075 at psi = 0, 0.1818 against 0.1763 at 10 deg,
+    0.591 against 0.577 at 30 deg: within 0.01 + 4 % of tan psi."""
+    result = run_shear_cell(MohrCoulomb(10.0, 30.0, psi, 1e4, 0.3), 50.0, SplitBox(60, 20, 4))
+    assert result.completed and result.lid_rise.shape == result.displacement.shape
+    expected = np.tan(np.radians(psi))
+    assert result.lid_rise_rate() == pytest.approx(expected, abs=0.01 + 0.04 * expected)
+    # before the limit the box compresses elastically under sigma (no rise at delta = 0)
+    assert abs(result.lid_rise[0]) < 0.05 * result.displacement[0] + 1e-12
+
+
 def test_shear_band_sits_at_the_ring_gap(run):
     h = 1.0 / 4
     assert abs(run.band.centre - run.box.gap_y) <= h      # within one element row

@@ -1,6 +1,6 @@
 """studies.cross_scale --quick end to end: the parameters from the DEM with intervals, one
-prediction per confining stress, every file opens, a rerun reuses every run, and the check
-with the cohesion multiplied by 1.5 fails."""
+prediction per confining stress and two per Jenike normal stress, every file opens, a rerun
+reuses every run, and the check with the cohesion multiplied by 1.5 fails."""
 
 import json
 
@@ -50,7 +50,7 @@ def test_cross_scale_quick_predicts_and_the_perturbed_cohesion_fails(tmp_path, c
     assert set(elastic) == {"600", "1500", "3000"}
     assert all(row["E"] > 0 and -1 < row["nu"] < 0.5 for row in elastic.values()
                if row["E"] is not None)
-    predictions = saved["predictions"]
+    predictions = [p for p in saved["predictions"] if p["test"] == "biaxial"]
     assert [p["sigma_3"] for p in predictions] == [f * 3e3 for f in check.CONFINEMENT]
     for p in predictions:
         assert PREDICTION_KEYS <= set(p)
@@ -68,8 +68,27 @@ def test_cross_scale_quick_predicts_and_the_perturbed_cohesion_fails(tmp_path, c
         assert p["relative_difference"] == pytest.approx((p["fem"] - p["dem"]) / p["dem"])
         # held exactly when the difference is within the accepted tolerance
         assert p["passed"] == (abs(p["relative_difference"]) <= p["tolerance"])
-    assert saved["passed"] == all(p["passed"] for p in predictions)
-    for figure in ("predictions.png", "curves.png"):
+    # the Jenike cells (quick: two 120-disc cells): per sigma_sh the shear stress at failure
+    # and the lid's rise rate; the FEM split box converges from above to the Davis value of
+    # the locus (+3 % at ny = 4, docs/results.md section 11.3) and lifts its lid by tan psi
+    jenike = [p for p in saved["predictions"] if p["test"] == "jenike"]
+    assert [(p["sigma_sh_fraction"], p["quantity"]) for p in jenike] == [
+        (f, q) for f in (0.4, 0.8) for q in ("shear stress at failure", "lid rise rate")]
+    c_h, phi_h = parameters["c_h"], np.radians(parameters["phi_h"])
+    for p in jenike:
+        assert PREDICTION_KEYS <= set(p) and len(p["dem_values"]) == 2
+        assert p["sigma"] == pytest.approx(p["sigma_sh_fraction"] * 3e3, rel=0.15)
+        if p["quantity"] == "shear stress at failure":
+            assert p["fem"] == pytest.approx(c_h + p["sigma"] * np.tan(phi_h), rel=0.06)
+        else:
+            tan_psi = np.tan(np.radians(parameters["psi_used"]))
+            assert p["fem"] == pytest.approx(tan_psi, abs=0.01 + 0.05 * tan_psi)
+        assert p["fem_ci"][0] <= p["fem"] <= p["fem_ci"][1]
+        assert p["dem_ci"][0] <= p["dem"] <= p["dem_ci"][1]
+        assert p["passed"] == (abs(p["relative_difference"]) <= p["tolerance"])
+    assert len(saved["jenike"]) == 2
+    assert saved["passed"] == all(p["passed"] for p in predictions + jenike)
+    for figure in ("predictions.png", "curves.png", "jenike.png"):
         assert matplotlib.image.imread(tmp_path / figure).shape[0] > 100
     mesh = meshio.read(tmp_path / "fem_biaxial_3000.vtu")
     assert mesh.points.shape[0] > 0
@@ -88,6 +107,10 @@ def test_cross_scale_quick_predicts_and_the_perturbed_cohesion_fails(tmp_path, c
     # above the prediction, a size effect: docs/cross_scale.md); its power is tested on
     # deterministic data below
     assert perturbed["passed"] == all(p["passed"] for p in perturbed["predictions"])
+    shifted = [p for p in perturbed["predictions"] if p["test"] == "jenike"
+               and p["quantity"] == "shear stress at failure"]
+    for p, q in zip(shifted, [p for p in jenike if p["quantity"] == "shear stress at failure"]):
+        assert p["fem"] > q["fem"] and p["dem"] == q["dem"]
 
 
 def synthetic_box(sigma_3, peak, E=1e6, nu=0.3):
@@ -129,3 +152,52 @@ def test_the_check_detects_half_as_much_cohesion_again(tmp_path):
         verdicts[factor] = [p["passed"] for p in predictions]
     assert verdicts[1.0] == [True] * 4
     assert not all(verdicts[1.5]) and not verdicts[1.5][0]   # the unconfined one fails first
+
+
+def synthetic_jenike(fraction_taus, rise, rng, d=3e-6, width=54 * 3e-6, height=20 * 3e-6):
+    """A DEM Jenike result whose points read tau (Pa, per fraction) with 3 % noise over the
+    window and whose lid rises by ``rise`` per unit travel."""
+    travel = np.linspace(0.0, 3.0, 61) * d
+    points = {}
+    for fraction, tau in fraction_taus.items():
+        points[f"{fraction:g}"] = {
+            "travel": travel, "tau": tau * (1 + 0.03 * rng.standard_normal(travel.size)),
+            "sigma_lid": np.full(travel.size, fraction * 3e3),
+            "lid_height": height + rise * travel, "start_lid_height": height,
+            "reverse_travel": 0.1 * d}
+    return {"points": points, "width": width, "diameter": d}
+
+
+def test_the_jenike_prediction_detects_half_as_much_cohesion_again():
+    """Jenike cells made to obey the locus (c_h = 600 Pa, phi_h = 21 deg: tau = c_h + sigma
+    tan phi_h, +2 % for the FEM box's excess at ny = 4) with 4 % scatter between cells and a
+    lid rising at tan 10 deg, four packings' loci about it: every prediction holds; with the
+    cohesion x 1.5 the shear stress at 0.4 sigma_pre fails (deterministic data) and the lid
+    rise, which does not depend on c, still holds."""
+    from studies.cross_scale.jenike import jenike_predictions
+    rng = np.random.default_rng(5)
+    c_h, phi_h, psi = 600.0, 21.0, 10.0
+    reading = analysis.davis_reading(c_h, phi_h, psi)
+    c, phi = reading.c, reading.phi
+    units = {"c_h": c_h * (1 + 0.05 * rng.standard_normal(4)),
+             "phi_h": phi_h + 0.5 * rng.standard_normal(4),
+             "psi": psi + 0.5 * rng.standard_normal(4)}
+    units.update(c=units["c_h"], phi=units["phi_h"])
+    estimates = analysis.ParameterEstimates(
+        central={"c_h": c_h, "phi_h": phi_h, "psi": psi, "c": c, "phi": phi, "psi_used": psi,
+                 "interpretation": "Davis"}, per_unit=units, units="packings")
+    line = {f: 1.02 * (c_h + f * 3e3 * np.tan(np.radians(phi_h))) for f in (0.4, 0.8)}
+    results = [synthetic_jenike({f: tau * (1 + 0.04 * rng.standard_normal())
+                                 for f, tau in line.items()}, np.tan(np.radians(psi)), rng)
+               for _ in range(4)]
+    verdicts = {}
+    for factor in (1.0, 1.5):
+        parameters = {"c": factor * c, "phi": phi, "psi_used": psi, "perturb_cohesion": factor}
+        predictions, fem = jenike_predictions(parameters, estimates, results, 4,
+                                              (1e6, 0.3, "assumed"))
+        assert set(fem) == {"0.4", "0.8"}
+        verdicts[factor] = {(p["sigma_sh_fraction"], p["quantity"]): p["passed"]
+                            for p in predictions}
+    assert all(verdicts[1.0].values()), verdicts[1.0]
+    assert not verdicts[1.5][(0.4, "shear stress at failure")]
+    assert verdicts[1.5][(0.4, "lid rise rate")] and verdicts[1.5][(0.8, "lid rise rate")]

@@ -25,6 +25,9 @@ def test_yield_locus_study_quick(tmp_path, capsys):
     assert set(headline) == laws == set(results)
     saved = json.loads((tmp_path / "results.json").read_text())
     assert saved["settings"]["particles"] == 100 and saved["runs"]["reused"] == 0
+    protocol = saved["protocol"]
+    assert protocol["failure_window"] == [0.15, 0.3] and protocol["unload_speed"] == 0.1
+    assert protocol["relax_contacts"] == 10.0 and protocol["tau_pre"] == "continuation"
     # a DEM run is chaotic: on another machine a locus may be rejected - then it says why
     good = {name: row for name, row in saved.items() if name in laws and "failed" not in row}
     assert all(saved[name]["failed"] for name in laws - set(good))
@@ -44,6 +47,15 @@ def test_yield_locus_study_quick(tmp_path, capsys):
         for fraction, point in zip(yield_locus.FRACTIONS, row["points"]):
             assert point["sigma"] == pytest.approx(fraction * 3e3, rel=0.04)
         assert row["control"]["sigma"] == pytest.approx(3e3, rel=0.02)
+        # the study's protocol: tau_pre by the points' statistic on the continued preshear,
+        # the paired excess of the control, the early window read from the same curves
+        assert row["tau_pre_statistic"] == "continuation" and row["tau_pre_record"] > 0
+        excess = row["control"]["excess"]
+        assert excess["ci"][0] <= excess["mean"] <= excess["ci"][1]
+        assert excess["mean"] == pytest.approx(row["control"]["tau"] - row["tau_pre"],
+                                               abs=1e-6 * row["tau_pre"])
+        assert row["early_window"]["window"] == [0.03, 0.12]
+        assert len(row["early_window"]["points"]) == len(yield_locus.FRACTIONS)
         assert set(row["dimensionless_groups"]) >= {"inertial_number", "stiffness_number"}
     # load-dependent adhesion: the kc = 8e8 N/m law is far more cohesive than Hooke + f0
     # (quick, measured: 46 and 1375 Pa)
@@ -70,13 +82,20 @@ def test_yield_locus_study_quick(tmp_path, capsys):
 
 
 def test_protocol_options_reach_the_runs(tmp_path):
-    """--failure-strain, --failure-window and --rest change the curves (and are recorded)."""
+    """--failure-strain, --failure-window, --rest, --unload-speed and --tau-pre change the
+    curves (and are recorded)."""
     yield_locus.main(["--quick", "--laws", "hooke", "--failure-strain", "0.25",
-                      "--failure-window", "0.1,0.25", "--rest", "10", "--out", str(tmp_path)])
+                      "--failure-window", "0.1,0.25", "--rest", "100", "--unload-speed", "1",
+                      "--tau-pre", "record", "--out", str(tmp_path)])
     saved = json.loads((tmp_path / "results.json").read_text())
     protocol = saved["protocol"]
-    assert protocol["failure_strain"] == 0.25 and protocol["relax_contacts"] == 10.0
-    assert protocol["failure_window"] == [0.1, 0.25]
+    assert protocol["failure_strain"] == 0.25 and protocol["relax_contacts"] == 100.0
+    assert protocol["failure_window"] == [0.1, 0.25] and protocol["unload_speed"] == 1.0
+    assert protocol["tau_pre"] == "record"
+    row = saved["hooke"]
+    if "tau_pre" in row:
+        assert row["tau_pre_statistic"] == "record" and row["control"]["excess"] is None
+        assert row["tau_pre"] == pytest.approx(row["tau_pre_record"])
     with h5py.File(tmp_path / "yield_locus.h5") as handle:
         for curve in handle["hooke/curves"].values():
             assert curve["strain"][-1] == pytest.approx(0.25, abs=0.01)

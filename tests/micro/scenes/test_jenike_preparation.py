@@ -110,3 +110,24 @@ def test_settle_consolidates_to_the_lid_stress(cell):
     assert real.state.step == engine.state.step
     assert np.array_equal(real.state.position, engine.state.position)
     assert real.state.dt == pytest.approx(cell.scene.dt)
+
+
+def test_the_unload_reverses_the_drive_until_the_shear_force_is_gone():
+    """JenikeCell.unload (the cell protocol's unload): after 2 d of shear of a settled
+    120-disc kc = 2e8 cell the reversed drive brings tau to 5 % of its start or below within
+    the 1 d limit, and leaves the ring at rest; a speed outside (0, 1] is refused."""
+    cell = consolidation_cell(120, model=table1_preset("cohesive_kc2e8"), sigma=3e3, seed=1,
+                              inertial=1e-2)
+    engine = cell.engine()
+    settle(engine, cell)
+    cell.travel(engine, 2.0 * cell.diameter, samples_per_diameter=10)
+    start = cell.reading(engine).tau
+    assert start > 0
+    engine, strain = cell.unload(engine)
+    reverse = strain * cell.shear_zone_height
+    assert 0.0 < reverse <= 1.0 * cell.diameter + cell.diameter / 20
+    assert cell.reading(engine).tau <= 0.05 * start
+    for k in cell.geometry.upper_ring:
+        assert engine.state.wall_velocity[k, 0] == 0.0
+    with pytest.raises(ParameterError, match="speed"):
+        cell.unload(engine, speed=1.5)
