@@ -41,9 +41,13 @@ class CheckSettings:
     strength sigma_c, as a uniaxial tester consolidates; "sigma_pre": at the preshear normal
     stress); ``confinement``: the boxes' sigma_3 as fractions of sigma_pre; the FEM's
     elements over the specimen height; the first seed; sigma_pre [Pa]; ``critical``: settings
-    of the critical-state test (the quick modes' shorter one); the DEM Jenike cells
+    of the critical-state test (the quick modes' shorter one); the steps of every shear curve
+    (``curve``: overrides of :data:`studies.pipeline.runs.CURVE_SETTINGS`), the failure window
+    of the points and of psi, and whether tau_pre is read from references (the continued
+    preshear, :func:`micro.scenes.replicated_test.continued_preshear`); the DEM Jenike cells
     (:mod:`studies.cross_scale.jenike`; 0: none): seeds, discs, sigma_sh as fractions of
-    sigma_pre, preshear and shear travel [d], at the periodic test's inertial number."""
+    sigma_pre, preshear and shear travel [d], at the periodic test's inertial number, with the
+    curves' unload speed and rest."""
 
     particles: int
     box_particles: int
@@ -61,6 +65,9 @@ class CheckSettings:
     seed: int = 1
     sigma_pre: float = 3e3
     critical: dict = field(default_factory=dict)
+    curve: dict = field(default_factory=dict)
+    failure_window: tuple = FAILURE_WINDOW
+    references: bool = False
     jenike_cells: int = 0
     jenike_particles: int = 1000
     jenike_fractions: tuple = (0.4, 0.8)
@@ -69,7 +76,7 @@ class CheckSettings:
 
     def to_dict(self) -> dict:
         return {**asdict(self), "fractions": FRACTIONS,
-                "aspect": ASPECT, "failure_window": FAILURE_WINDOW}
+                "aspect": ASPECT, "failure_window": list(self.failure_window)}
 
 
 def consolidation_stress(test, settings: CheckSettings) -> float:
@@ -93,7 +100,9 @@ def dem_runs(runner, law: dict, settings: CheckSettings):
                                     kappa_s=settings.kappa_s, sigma_pre=settings.sigma_pre,
                                     snapshots=settings.snapshots, **settings.critical)
              for k in range(settings.preparations)]
-    (runs,) = replicated_runs(runner, [specs], FRACTIONS)
+    (runs,) = replicated_runs(runner, [specs], FRACTIONS,
+                              failure_window=settings.failure_window,
+                              references=settings.references, **settings.curve)
     if runs.test is None:
         return runs, None
     fill = settings.box_fill or runs.packing()["area_fraction"]
@@ -115,7 +124,9 @@ def jenike_runs(runner, law: dict, settings: CheckSettings) -> list:
                          inertial=settings.inertial, kappa_s=settings.kappa_s,
                          sigma_pre=settings.sigma_pre, fractions=settings.jenike_fractions,
                          preshear_travel=settings.jenike_preshear_travel,
-                         shear_travel=settings.jenike_shear_travel)
+                         shear_travel=settings.jenike_shear_travel,
+                         **{key: value for key, value in settings.curve.items()
+                            if key in ("relax_contacts", "unload_speed")})
              for k in range(settings.jenike_cells)]
     return runner.map(specs) if specs else []
 
@@ -285,7 +296,8 @@ def evaluate_check(runs, boxes, settings: CheckSettings, out, *, perturb: float 
     locus, rejected = evaluate_replicated(runs.test)
     test = runs.test
     shear = test.points
-    psi_values = [curve_dilatancy(runs.curves[t], FAILURE_WINDOW).reshape(point.values.shape)
+    psi_values = [curve_dilatancy(runs.curves[t], settings.failure_window)
+                  .reshape(point.values.shape)
                   for t, point in enumerate(shear)]
     estimates = parameter_estimates([p.sigma for p in shear], [p.values for p in shear],
                                     psi_values)

@@ -6,12 +6,12 @@ biaxial boxes and Jenike cells it never saw (docs/cross_scale.md).
 
 ``python -m studies.cross_scale [--quick] [--law kc2e8] [--particles N] [--box-particles N]
 [--preparations P] [--snapshots K] [--boxes B] [--jenike-cells J] [--jenike-particles N]
-[--seed S] [--perturb-cohesion F] [--fem-ny N] [--workers N] [--scheduler ADDRESS] [--fresh]
---out DIR``
+[--seed S] [--perturb-cohesion F] [--protocol {yield_locus,earlier}] [--fem-ny N]
+[--workers N] [--scheduler ADDRESS] [--fresh] --out DIR``
 
 1. The replicated shear test of one Table 1 law on the periodic cell at sigma_pre = 3 kPa (the
-   runs of :mod:`studies.yield_locus`): the points, and the dilatancy angle of every curve over
-   the failure window.
+   runs of :mod:`studies.yield_locus`, its protocol by default): the points, and the
+   dilatancy angle of every curve over the failure window.
 2. The continuum parameters (:mod:`studies.cross_scale.analysis`): c and phi by Davis'
    reading of the locus with the measured psi, bootstrap intervals; E and nu from the biaxial
    boxes' small-strain probes.
@@ -46,7 +46,7 @@ from studies.cross_scale.check import (CheckSettings, dem_runs, evaluate_check, 
 from studies.pipeline.runs import QUICK_CRITICAL
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
-from studies.yield_locus import LAWS, SIGMA_PRE
+from studies.yield_locus import LAWS, PROTOCOL, SIGMA_PRE
 
 BOX_INERTIAL = 1e-3
 #: the files a run writes into ``--out`` (deleted first; ``runs/`` is kept)
@@ -104,6 +104,13 @@ def options_of(argv):
                                 "else >= 2 (default 4; quick 2)")
     arguments.add_argument("--jenike-particles", type=integer(91, 20000), default=None,
                            help="discs of a Jenike cell, >= 91 (default 1000; quick 120)")
+    arguments.add_argument("--protocol", choices=("yield_locus", "earlier"),
+                           default="yield_locus",
+                           help="the steps of the periodic test's curves: those of "
+                                "studies.yield_locus (unload at 0.1 x the shear rate, rest "
+                                "10 t_c, window 0.15-0.3, tau_pre from the continued preshear) "
+                                "or the earlier ones the pipeline uses (unload at the shear "
+                                "rate, rest 100 t_c, window 0.03-0.12) (default: %(default)s)")
     arguments.add_argument("--fem-ny", type=integer(2, 64), default=None,
                            help="FEM elements over the specimen height, even (default 8; quick 4)")
     add_run_options(arguments, store=True)
@@ -114,6 +121,18 @@ def options_of(argv):
         arguments.error("argument --jenike-cells: 1 is not allowed: must be 0 or >= 2 (an "
                         "interval needs two cells)")
     return options
+
+
+def protocol_settings(name: str) -> dict:
+    """The :class:`CheckSettings` fields of ``--protocol`` ``name``: {} for "earlier" (the
+    pipeline's steps, :data:`studies.pipeline.runs.CURVE_SETTINGS`), else the curve steps,
+    failure window and references of :data:`studies.yield_locus.PROTOCOL`."""
+    if name == "earlier":
+        return {}
+    return {"curve": {key: PROTOCOL[key] for key in ("failure_strain", "relax_contacts",
+                                                     "unload_speed")},
+            "failure_window": tuple(PROTOCOL["failure_window"]),
+            "references": PROTOCOL["tau_pre"] == "continuation"}
 
 
 def main(argv=None):
@@ -131,7 +150,8 @@ def main(argv=None):
         jenike_cells=by_mode(options, 4, 2) if options.jenike_cells is None
         else options.jenike_cells,
         jenike_particles=options.jenike_particles or by_mode(options, 1000, 120),
-        jenike_preshear_travel=by_mode(options, 15.0, 4.0))
+        jenike_preshear_travel=by_mode(options, 15.0, 4.0),
+        **protocol_settings(options.protocol))
     law = {**TABLE1[LAWS[options.law]], "f0": DEFAULT_F0, "mu": 0.5, "restitution": 0.5}
     with Runner.from_options(options, store=options.out / "runs",
                              progress="DEM runs") as runner:
@@ -140,7 +160,7 @@ def main(argv=None):
     out = output_folder(options.out, OWNED)
     payload = evaluate_check(runs, boxes, settings, out, perturb=options.perturb_cohesion,
                              jenike=jenike)
-    payload["settings"].update(law=options.law, quick=options.quick)
+    payload["settings"].update(law=options.law, quick=options.quick, protocol=options.protocol)
     payload["wall_seconds"] = time.perf_counter() - start
     payload["runs"] = {"computed": runner.computed, "reused": runner.reused}
     write_json(out / "results.json", payload)

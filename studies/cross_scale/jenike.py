@@ -15,8 +15,8 @@ upper ring fixed vertically, the PI lid servo) of Luding's law with Coulomb fric
    periodic steady state to detect on, its band forms and moves);
 3. from the end state, for each sigma_sh = ``fractions`` x sigma_pre, the steps of the
    periodic test it is compared with (:data:`studies.pipeline.runs.CURVE_SETTINGS`): the
-   shear stress unloaded by driving the ring back at the drive speed until tau <= 5 % of its
-   start (:meth:`micro.scenes.jenike.JenikeCell.unload`), the lid aimed at sigma_sh, ``rest_contacts`` contact times with the
+   shear stress unloaded by driving the ring back (at ``unload_speed`` times the drive speed)
+   until tau <= 5 % of its start (:meth:`micro.scenes.jenike.JenikeCell.unload`), the lid aimed at sigma_sh, ``rest_contacts`` contact times with the
    ring at rest, then ``shear_travel`` d of shear.
 
 The result holds per point the ring travel u [m] from the start of the shear, tau, sigma_lid
@@ -73,9 +73,11 @@ SAMPLES_PER_DIAMETER = 20
 
 def jenike_spec(*, k1, k2, kc, f0, mu, particles, seed, inertial, sigma_pre, fractions,
                 preshear_travel, shear_travel, restitution=0.5, kappa_s=1e3,
-                rest_contacts=CURVE_SETTINGS["relax_contacts"], **extra) -> RunSpec:
+                relax_contacts=CURVE_SETTINGS["relax_contacts"],
+                unload_speed=CURVE_SETTINGS["unload_speed"], **extra) -> RunSpec:
     """The spec of one Jenike test (module docstring); stresses in Pa, travels in mean
-    diameters; ``extra``: e.g. ``phi_f`` of a fitted law (:func:`studies.pipeline.runs.model_of`)."""
+    diameters, the rest in contact times, the unload's drive speed as a fraction of the
+    drive's; ``extra``: e.g. ``phi_f`` of a fitted law (:func:`studies.pipeline.runs.model_of`)."""
     if shear_travel < WINDOW_DIAMETERS[1]:
         raise ValueError(f"shear_travel = {shear_travel!r} d must reach the end of the reading "
                          f"window, {WINDOW_DIAMETERS[1]:g} d")
@@ -83,7 +85,8 @@ def jenike_spec(*, k1, k2, kc, f0, mu, particles, seed, inertial, sigma_pre, fra
         k1=k1, k2=k2, kc=kc, f0=f0, mu=mu, restitution=restitution, particles=particles,
         seed=seed, inertial=inertial, kappa_s=kappa_s, sigma_pre=float(sigma_pre),
         fractions=[float(f) for f in fractions], preshear_travel=float(preshear_travel),
-        shear_travel=float(shear_travel), rest_contacts=float(rest_contacts), **extra))
+        shear_travel=float(shear_travel), rest_contacts=float(relax_contacts),
+        **({} if unload_speed == 1.0 else {"unload_speed": float(unload_speed)}), **extra))
 
 
 def shear_servo(cell: JenikeCell, engine):
@@ -114,6 +117,7 @@ def jenike_run(spec: dict) -> dict:
         for fraction in spec["fractions"]:
             point, reverse = cell.unload(cell.engine(arrays), fraction=UNLOAD_FRACTION,
                                          max_travel=UNLOAD_MAX_TRAVEL,
+                                         speed=spec.get("unload_speed", 1.0),
                                          samples_per_diameter=SAMPLES_PER_DIAMETER)
             point = cell.with_normal_stress(point, fraction * spec["sigma_pre"])
             cell.consolidate(point, int(spec["rest_contacts"] * point.scene.steps_per_contact))
