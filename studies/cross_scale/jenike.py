@@ -14,10 +14,11 @@ upper ring fixed vertically, the PI lid servo) of Luding's law with Coulomb fric
    sigma_pre (the travel is stated, not tested for a critical state: the cell has no
    periodic steady state to detect on, its band forms and moves);
 3. from the end state, for each sigma_sh = ``fractions`` x sigma_pre, the steps of the
-   periodic test it is compared with (:data:`studies.pipeline.runs.CURVE_SETTINGS`): the
-   shear stress unloaded by driving the ring back (at ``unload_speed`` times the drive speed)
-   until tau <= 5 % of its start (:meth:`micro.scenes.jenike.JenikeCell.unload`), the lid aimed at sigma_sh, ``rest_contacts`` contact times with the
-   ring at rest, then ``shear_travel`` d of shear.
+   periodic test it is compared with (its ``relax_contacts`` and ``unload_speed``, defaults
+   those of :data:`studies.pipeline.runs.CURVE_SETTINGS`): the shear stress unloaded by
+   driving the ring back at ``unload_speed`` times the drive speed until tau <= 5 % of its
+   start (:meth:`micro.scenes.jenike.JenikeCell.unload`), the lid aimed at sigma_sh,
+   ``relax_contacts`` contact times with the ring at rest, then ``shear_travel`` d of shear.
 
 The result holds per point the ring travel u [m] from the start of the shear, tau, sigma_lid
 [Pa] and the lid height [m], the reverse travel of the unload, the geometry (W, the lid height
