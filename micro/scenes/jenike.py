@@ -88,9 +88,10 @@ RING_LIFT_LIMIT = 1.0
 class JenikeGeometry:
     """The cell's dimensions [m], drive and wall indices (into ``scene.walls``).
 
-    width W, lower_height and upper_height (H / 2 each at the start), y_gap (the split plane),
-    y_top (top of the upper side walls), thickness L_z, diameter (mean d), drive_velocity v
-    [m/s], shear_zone_height h_s [m]; bottom, lower_walls (left, right), upper_walls (left,
+    width W, lower_height and upper_height (split_fraction H and the rest of the filled
+    height H at the start), y_gap (the split plane), y_top (top of the upper side walls),
+    thickness L_z, diameter (mean d), drive_velocity v [m/s], shear_zone_height h_s [m];
+    bottom, lower_walls (left, right), upper_walls (left,
     right), lid, lower_rim, upper_rim; scaling: the Scaling record (stiffness factor, kappa_s,
     I, gamma_dot, lab-equivalent velocity).
     """
@@ -186,7 +187,7 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
                 lid_speed: float = 1e-2, max_overlap: float = 1e-2,
                 lid_integral_gain: float | None = None,
                 side_wall_friction: float | None = 0.0, lid_friction: float | None = None,
-                floating_ring: bool = False,
+                floating_ring: bool = False, split_fraction: float = 0.5,
                 name: str = "jenike") -> "JenikeCell":
     """A 2D Jenike cell of ``n_particles`` discs under the lid stress ``sigma`` [Pa].
 
@@ -238,8 +239,10 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     twice (consolidation only; the skirts part with the drive).
     ``porosity`` eps or ``area_fraction`` phi = 1 - eps (exactly one) sets the packing area;
     the random packing (:func:`micro.dem.packing.random_packing`) is moved into the cell and
-    its overlaps relaxed to below ``max_overlap`` d. Returns the :class:`JenikeCell` (scene and
-    geometry).
+    its overlaps relaxed to below ``max_overlap`` d. The split plane lies at ``split_fraction``
+    of the filled height H (0.5: the rings equally filled; a loose fill that the lid will
+    compact to phi_c is split at 0.5 phi / phi_c, so that the split lies at mid-height of the
+    consolidated packing). Returns the :class:`JenikeCell` (scene and geometry).
     """
     if not isinstance(model, ContactModel):
         raise ParameterError("model", model, "a ContactModel")
@@ -249,10 +252,14 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
     phi = _area_fraction(porosity, area_fraction)
     in_range("inertial", inertial, 0.0, 1.0, low_open=True)
     ratio = in_range("height_ratio", height_ratio, 0.1, 2.0)
+    split = in_range("split_fraction", split_fraction, 0.2, 0.8)
     d = sizes.mean
-    # H / 2 >= MIN_RING_DIAMETERS d with H^2 = ratio A and A = n pi <d^2> / (4 phi)
+    # m H >= MIN_RING_DIAMETERS d (m = min(split, 1 - split), the lower ring's or the upper
+    # ring's share of the fill) with H^2 = ratio A and A = n pi <d^2> / (4 phi)
     mean_d2 = d**2 + (sizes.spread**2 / 3.0 if sizes.kind == "uniform" else sizes.spread**2)
-    n_min = math.ceil((2.0 * MIN_RING_DIAMETERS * d)**2 / ratio * 4.0 * phi / (math.pi * mean_d2))
+    share = min(split, 1.0 - split)
+    n_min = math.ceil((MIN_RING_DIAMETERS * d / share)**2 / ratio * 4.0 * phi
+                      / (math.pi * mean_d2))
     if n_particles < n_min:
         raise ParameterError("n_particles", n_particles,
                              f">= {n_min} (each ring at least {MIN_RING_DIAMETERS:g} diameters "
@@ -293,7 +300,7 @@ def jenike_cell(n_particles: int, *, model: ContactModel, sigma: float,
         shear_band_height=zone, lab_velocity=drive,
         steps_per_unit_strain=steps_per_unit_strain(
             stiffness_number(scaled.normal.k1, sigma, packing.thickness), inertial))
-    y_gap = 0.5 * height
+    y_gap = split * height
     y_top = y_gap + 2.0 * height
     lid_y = float(np.max(position[:, 1] + packing.radius))     # the lid rests on the top disc
     # the servo's approach speed lid_speed d / t_c (the scene's t_c, as in State)

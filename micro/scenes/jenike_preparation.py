@@ -15,7 +15,13 @@ moved into the walled cell. SI units; the disc thickness L_z is the mean diamete
    the time step re-derived for it; the lid consolidates the packing with the ring at rest
    until it settles (:func:`settle`). Small mu_prep gives dense, large mu_prep loose packings;
    the search for the mu_prep of a target porosity is
-   :func:`micro.scenes.preparation.search_mu_prep` (any porosity measure).
+   :func:`micro.scenes.preparation.search_mu_prep` (any porosity measure). Its loosest
+   packings (mu_prep = 1) stay denser than a cohesive law holds at rest; the adhesive variant
+   (``consolidation_scene(..., adhesive=True)``: the law's own adhesion and plasticity, only
+   the friction raised to mu_prep) lets the law's cohesion hold a looser structure (measured on
+   600 discs at 3 kPa, Hooke + f0, fill 0.55: interior porosity 0.225 at mu_prep = 2 against
+   0.214 at mu_prep = 1 without adhesion; it stays 0.225 after the switch to the real law with
+   mu = 0.5, and collapses to 0.195 with mu = 0.1).
 3. The real law with a fresh contact history: ``engine.continue_with(cell.scene,
    history="reset")`` (:meth:`micro.dem.engine.Engine.continue_with`; from stored state arrays
    :meth:`Engine.from_arrays <micro.dem.engine.Engine.from_arrays>` with ``history="reset"``)
@@ -50,32 +56,42 @@ MIN_PARTICLES = 91
 
 def consolidation_cell(n_particles: int, *, model: ContactModel, sigma: float, seed: int = 0,
                        inertial: float = 1e-3, kappa_s: float | None = 1e3,
-                       name: str = "jenike", **cell_options) -> JenikeCell:
+                       name: str = "jenike", fill_area_fraction: float = FILL_AREA_FRACTION,
+                       **cell_options) -> JenikeCell:
     """The Jenike cell of ``n_particles`` discs under the lid stress ``sigma`` [Pa], filled for
     consolidation (module docstring, step 1): :func:`micro.scenes.jenike.jenike_cell` at the
-    area fraction FILL_AREA_FRACTION with overlaps below FILL_OVERLAP d, the servo's
-    relaxation time SERVO_CONTACTS t_c and approach speed LID_SPEED d / t_c. ``model``,
-    ``seed``, ``inertial`` (the shear's inertial number I [-]), ``kappa_s`` (stiffness number
-    k1 / (sigma L_z) [-] the model is scaled to) and ``name`` are jenike_cell's, as are
-    ``cell_options`` (e.g. ``sizes``, ``density``, ``effects``)."""
+    area fraction ``fill_area_fraction`` (default FILL_AREA_FRACTION; a looser fill, with
+    ``split_fraction`` among ``cell_options``, for the adhesive preparation of loose states)
+    with overlaps below FILL_OVERLAP d, the servo's relaxation time SERVO_CONTACTS t_c and
+    approach speed LID_SPEED d / t_c. ``model``, ``seed``, ``inertial`` (the shear's inertial
+    number I [-]), ``kappa_s`` (stiffness number k1 / (sigma L_z) [-] the model is scaled to)
+    and ``name`` are jenike_cell's, as are ``cell_options`` (e.g. ``sizes``, ``density``,
+    ``effects``, ``floating_ring``)."""
+    fill = in_range("fill_area_fraction", fill_area_fraction, 0.5, FILL_AREA_FRACTION)
     return jenike_cell(n_particles, model=model, sigma=sigma,
-                       area_fraction=FILL_AREA_FRACTION, seed=seed, inertial=inertial,
+                       area_fraction=fill, seed=seed, inertial=inertial,
                        kappa_s=kappa_s, relaxation_contacts=SERVO_CONTACTS,
                        lid_speed=LID_SPEED, max_overlap=FILL_OVERLAP, name=name,
                        **cell_options)
 
 
-def consolidation_scene(scene, mu: float):
+def consolidation_scene(scene, mu: float, *, adhesive: bool = False):
     """The scene under the temporary law of the consolidation (module docstring, step 2):
     friction coefficients mu_s = mu_d = ``mu`` [-], adhesion and plasticity off; walls, servo
-    and particles as in ``scene``, the time step re-derived for the new law."""
+    and particles as in ``scene``, the time step re-derived for the new law.
+    ``adhesive=True`` keeps the scene's adhesion and plasticity (only the friction is the
+    temporary one): a loose packing held open by its own cohesion, for states looser than the
+    non-adhesive temporary law reaches (module docstring, step 2)."""
     contact = scene.contact
     if contact.friction is None:
         raise ParameterError("scene.contact.friction", None,
                              "FrictionParameters (the preparation varies the friction)")
     mu = in_range("mu", mu, 0.0, 10.0)
+    if not isinstance(adhesive, bool):
+        raise ParameterError("adhesive", adhesive, "True or False")
     friction = dataclasses.replace(contact.friction, mu_s=mu, mu_d=mu)
-    effects = dataclasses.replace(scene.effects, adhesion=False, plasticity=False)
+    effects = (scene.effects if adhesive
+               else dataclasses.replace(scene.effects, adhesion=False, plasticity=False))
     return scene.replace(contact=dataclasses.replace(contact, friction=friction),
                          effects=effects)
 

@@ -148,7 +148,8 @@ import time
 from micro.cli import integer, real
 from micro.contact.presets import TABLE1
 from micro.dem.vtk import export
-from studies.runner import headline, output_folder, parser, write_json
+from studies.runner import (add_run_options, executor_for, headline, output_folder,
+                            parser, write_json)
 from micro.scenes.jenike_preparation import FILL_AREA_FRACTION, MIN_PARTICLES
 from studies.shear_porosity.analysis import (BEHAVIOURS, HARDENING_EXCESS, PEAK_EXCESS,
                                              SMOOTHING, VOLUME_THRESHOLD, WALL_MARGIN)
@@ -157,9 +158,10 @@ from studies.shear_porosity.critical import (CRITICAL_PARTICLES, CRITICAL_PARTIC
 from studies.shear_porosity.ensemble import (CONFIDENCE, PEAK_RESOLVED, PEAK_WINDOW,
                                              RESIDUAL_START, state_entry)
 from studies.shear_porosity.figures import plot_network, plot_seed_bands, plot_stress, plot_volume
-from studies.shear_porosity.preparation import (KAPPA_S, MU, MU_GRID, POROSITY_TOLERANCE,
-                                                SIGMA, TARGETS, prepare)
-from studies.shear_porosity.report import markdown, write_records
+from studies.shear_porosity.preparation import (ADHESIVE_FILL, ADHESIVE_MU_GRID, KAPPA_S, MU,
+                                                MU_GRID, POROSITY_TOLERANCE, PSI_STATES, SIGMA,
+                                                TARGETS, prepare)
+from studies.shear_porosity.report import markdown, state_name, write_records
 from studies.shear_porosity.runs import run
 
 MAX_INERTIAL = 1e-2               # the largest inertial number of the options (quasi-static)
@@ -183,6 +185,52 @@ def add_cell_options(arguments, *, particles: str, travel: str) -> None:
                            help="packing seed")
 
 
+def seed_runs(seed: int, states: dict, particles: int, inertial: float, travel: float,
+              friction: float, kind: str) -> tuple[list[dict], dict]:
+    """The runs of one packing seed for the laws and states ``states`` ({law: law_states}):
+    the preparation (one for every law with ``kind`` "absolute", each law's own with "psi"),
+    then each state's run. Returns (runs, {"seed" or "seed/law": trials}); one task of the
+    study's executor."""
+    if kind == "absolute":
+        trials, chosen = prepare(particles, seed, inertial)
+        preparations = {str(seed): trials}
+        chosen = {preset: chosen for preset in states}
+    else:
+        chosen, preparations = {}, {}
+        for preset, targets in states.items():
+            trials, chosen[preset] = prepare(particles, seed, inertial,
+                                             [t for _, t, _ in targets], preset=preset,
+                                             mu=friction)
+            preparations[f"{seed}/{preset}"] = trials
+    runs = []
+    for preset, targets in states.items():
+        for index, (key, target, _) in enumerate(targets):
+            trial, arrays = chosen[preset][target]
+            r = run(preset, target, trial, arrays, particles=particles, seed=seed,
+                    inertial=inertial, travel=travel, mu=friction)
+            r.update(state=key, state_index=index)
+            runs.append(r)
+            print(f"{preset} {key} (eps {target:.3f}) seed {seed}: eps_int "
+                  f"{r['consolidated']['interior_porosity']:.3f}, sigma_lid "
+                  f"{r['sigma_lid_mean']:.0f} Pa, sigma_split {r['end']['sigma_split']:.0f} "
+                  f"Pa (slab {r['end']['sigma_slab']:.0f}), tau end {r['end']['tau']:.0f} "
+                  f"Pa, eps_v end {100 * r['measures']['volumetric_strain_end']:+.1f} %: "
+                  f"{r['behaviour']} ({r['seconds']:.0f} s)", flush=True)
+    return runs, preparations
+
+
+def law_states(kind: str, critical) -> list[tuple[str, float, float | None]]:
+    """The states (results.json key, target interior porosity, target psi or None) of one law:
+    the original's porosities TARGETS ("absolute") or eps_cs + psi for psi in PSI_STATES ("psi";
+    none when the law reached no critical state: eps_cs is then unknown, a result the JSON
+    reports)."""
+    if kind == "absolute":
+        return [(f"{target:.2f}", target, None) for target in TARGETS]
+    if not critical.reached:
+        return []
+    return [(f"psi{psi:+.2f}", round(critical.porosity + psi, 4), psi) for psi in PSI_STATES]
+
+
 def main(argv=None):
     arguments = parser("python -m studies.shear_porosity", __doc__.splitlines()[0],
                        "results/shear_porosity")
@@ -196,9 +244,16 @@ def main(argv=None):
                            help="contact friction coefficient mu_s = mu_d of the laws, in "
                                 f"[0, 2] (default: Table 1's {MU:g}; the calibration option: "
                                 "the mu whose critical-state porosity is the original's)")
+    arguments.add_argument("--states", choices=("absolute", "psi"), default="absolute",
+                           help="the packings: the original's interior porosities "
+                                f"{', '.join(f'{t:g}' for t in TARGETS)} (absolute, the "
+                                "default) or the state parameters psi = eps - eps_cs "
+                                f"{', '.join(f'{p:+g}' for p in PSI_STATES)} of each law's "
+                                "critical state (psi)")
     arguments.add_argument("--seeds", type=integer(1, 20), default=None,
                            help="packing seeds per state, --seed, --seed + 1, ... (default 3; "
                                 "quick 1)")
+    add_run_options(arguments)
     options = arguments.parse_args(argv)
     if options.presets is not None and (len(set(options.presets)) != len(options.presets)
                                         or len(options.presets) > 3):
@@ -213,68 +268,78 @@ def main(argv=None):
     seeds = list(range(options.seed, options.seed + (options.seeds or (1 if quick else 3))))
     start = time.perf_counter()
     critical_particles = CRITICAL_PARTICLES_QUICK if quick else CRITICAL_PARTICLES
-    critical = {}
-    for preset in presets:
-        critical[preset] = law_critical_porosity(preset, critical_particles, options.seed,
-                                                 options.friction)
-        c = critical[preset]
-        print(f"{preset}: critical-state porosity {c.porosity:.4f} +- {c.porosity_error:.4f} "
-              f"({critical_particles} discs, detected at strain {c.detected_strain:.2f}"
-              f"{'' if c.reached else ': not reached, ' + c.detection.reason})", flush=True)
-    critical_seconds = time.perf_counter() - start
-    results, preparations = [], {}
-    for seed in seeds:
-        trials, chosen = prepare(particles, seed, inertial)
-        preparations[seed] = trials
-        for preset in presets:
-            for target in TARGETS:
-                trial, arrays = chosen[target]
-                r = run(preset, target, trial, arrays, particles=particles, seed=seed,
-                        inertial=inertial, travel=travel, mu=options.friction)
-                results.append(r)
-                print(f"{preset} eps {target:.2f} seed {seed}: eps_int "
-                      f"{r['consolidated']['interior_porosity']:.3f}, sigma_lid "
-                      f"{r['sigma_lid_mean']:.0f} Pa, sigma_split {r['end']['sigma_split']:.0f} "
-                      f"Pa (slab {r['end']['sigma_slab']:.0f}), tau end {r['end']['tau']:.0f} "
-                      f"Pa, eps_v end {100 * r['measures']['volumetric_strain_end']:+.1f} %: "
-                      f"{r['behaviour']} ({r['seconds']:.0f} s)", flush=True)
+    with executor_for(options.scheduler, options.workers) as executor:
+        futures = {preset: executor.submit(law_critical_porosity, preset, critical_particles,
+                                           options.seed, options.friction)
+                   for preset in presets}
+        critical = {preset: future.result() for preset, future in futures.items()}
+        for preset, c in critical.items():
+            print(f"{preset}: critical-state porosity {c.porosity:.4f} +- "
+                  f"{c.porosity_error:.4f} ({critical_particles} discs, detected at strain "
+                  f"{c.detected_strain:.2f}"
+                  f"{'' if c.reached else ': not reached, ' + c.detection.reason})", flush=True)
+        critical_seconds = time.perf_counter() - start
+        states = {preset: law_states(options.states, critical[preset]) for preset in presets}
+        # one task per seed (absolute: one preparation for every law) or per seed and law (psi:
+        # each law's own targets)
+        groups = ([tuple(presets)] if options.states == "absolute"
+                  else [(preset,) for preset in presets if states[preset]])
+        futures = [executor.submit(seed_runs, seed, {p: states[p] for p in group}, particles,
+                                   inertial, travel, options.friction, options.states)
+                   for seed in seeds for group in groups]
+        results, preparations = [], {}
+        for future in futures:
+            runs, trials = future.result()
+            results += runs
+            preparations.update(trials)
     laws = {preset: {
         "critical_state": critical_summary(critical[preset], critical_particles),
-        "states": {f"{target:.2f}": state_entry(
-            [r for r in results if r["preset"] == preset and r["target_porosity"] == target],
-            target, SIGMA, critical[preset]) for target in TARGETS}} for preset in presets}
+        "states": {key: {"state": key, "psi_target": psi, **state_entry(
+            [r for r in results if r["preset"] == preset and r["state"] == key],
+            target, SIGMA, critical[preset])} for key, target, psi in states[preset]}}
+        for preset in presets}
     out = output_folder(options.out)   # only now: nothing is written if a run fails
+    common = {"particles": particles, "travel_diameters": travel, "inertial_number": inertial,
+              "sigma_N": SIGMA, "kappa_s": KAPPA_S, "presets": list(presets), "quick": quick,
+              "seeds": seeds, "friction": options.friction, "state_definition": options.states}
+    rules = {"peak_window_diameters": list(PEAK_WINDOW),
+             "residual_start_fraction_of_travel": RESIDUAL_START,
+             "peak_resolved": PEAK_RESOLVED, "volume_threshold": VOLUME_THRESHOLD,
+             "confidence": CONFIDENCE, "interval": "Student t over the seeds, n - 1 dof",
+             "psi": "porosity_interior - eps_cs (periodic cell, bulk)"}
+    if not results:                    # a physical outcome: no eps_cs, so no psi targets
+        note = (f"no state sheared: no law reached a critical state ({', '.join(presets)}), "
+                "so no psi state has a target")
+        write_json(out / "results.json", {**common, "laws": laws, "rules": rules,
+                                          "note": note,
+                                          "wall_seconds": time.perf_counter() - start})
+        print(f"{note}; wrote {out}/results.json")
+        headline({preset: {"eps_cs_reached": False} for preset in presets})
+        return []
     first = [r for r in results if r["seed"] == seeds[0]]
     plot_stress(first, presets, out / "shear_porosity_tau.png")
     plot_volume(first, presets, out / "shear_porosity_volume.png")
-    plot_network([r for r in first if r["preset"] == presets[0]],
+    plot_network([r for r in first if r["preset"] == first[0]["preset"]],
                  out / "shear_porosity_network.png")
     plot_seed_bands(results, presets, out / "shear_porosity_seeds.png")
     write_records(results, out / "shear_porosity.h5")
     vtk = {}
     for r in first:
-        stem = f"shear_porosity_{r['preset']}_eps{r['target_porosity']:.2f}"
+        stem = f"shear_porosity_{r['preset']}_{state_name(r).replace('eps_', 'eps')}"
         vtk[stem] = export(r["_engine"], out, stem=stem)
     table = markdown(results)
     elapsed = time.perf_counter() - start
     rows = [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
-    common = {"particles": particles, "travel_diameters": travel, "inertial_number": inertial,
-              "sigma_N": SIGMA, "kappa_s": KAPPA_S, "presets": list(presets), "quick": quick,
-              "seeds": seeds, "friction": options.friction}
-    write_json(out / "results.json", {
-        **common, "laws": laws,
-        "rules": {"peak_window_fraction_of_travel": list(PEAK_WINDOW),
-                  "residual_start_fraction_of_travel": RESIDUAL_START,
-                  "peak_resolved": PEAK_RESOLVED, "volume_threshold": VOLUME_THRESHOLD,
-                  "confidence": CONFIDENCE, "interval": "Student t over the seeds, n - 1 dof",
-                  "psi": "porosity_interior - eps_cs (periodic cell, bulk)"},
-        "wall_seconds": elapsed})
+    write_json(out / "results.json", {**common, "laws": laws, "rules": rules,
+                                      "wall_seconds": elapsed})
     write_json(out / "shear_porosity.json", {
         **common, "rows": rows, "markdown": table, "seed": options.seed,
         "preparation": {"fill_area_fraction": FILL_AREA_FRACTION, "mu_grid": list(MU_GRID),
                         "tolerance": POROSITY_TOLERANCE, "wall_margin_diameters": WALL_MARGIN,
-                        "trials": {str(seed): [dataclasses.asdict(t) for t in trials]
-                                   for seed, trials in preparations.items()}},
+                        "adhesive_fill_area_fraction": ADHESIVE_FILL,
+                        "adhesive_mu_grid": list(ADHESIVE_MU_GRID),
+                        "trials": {key: [dataclasses.asdict(t) for t in trials]
+                                   for key, trials in preparations.items()}},
         "rules": {"curve": "tau_split / sigma_split", "smoothing_diameters": SMOOTHING,
                   "peak_excess": PEAK_EXCESS, "hardening_excess": HARDENING_EXCESS,
                   "volume_threshold": VOLUME_THRESHOLD, "behaviours": list(BEHAVIOURS)},

@@ -5,9 +5,12 @@ porosity, and the behaviour named from the intervals by stated rules. SI units.
 
 Per seed (one run of :func:`studies.shear_porosity.runs.run`), with u the ring displacement:
 
-* tau_peak: the mean of the cell's tau over the early window PEAK_WINDOW (fractions of the
-  travel; 0.5-1.5 d of a 4 d travel, where the single-seed default runs peaked: 0.6-1.5 d for
-  the dense and medium states), tau_residual: the mean over the last quarter; peak_ratio =
+* tau_peak: the mean of the cell's tau over the early window PEAK_WINDOW of the travel
+  u = 0.5-1.5 d, where the single-seed default runs (600 discs, mu = 0.5, 4 d) peaked: 0.6-1.5 d
+  for the dense and medium states (a window in diameters, not in fractions of the travel: the
+  peak comes after a displacement set by the shear zone, whatever the travel; 0.5-1.5 d was
+  a quarter of the 4 d travel when it was fixed, so those runs read the same),
+  tau_residual: the mean over the last quarter of the travel; peak_ratio =
   tau_peak / tau_residual. Window means fixed in advance, not the maximum of a noisy record
   (which is biased high: docs/physics.md section 8, "A known bias"), so a state without a
   peak reads peak_ratio about 1;
@@ -33,8 +36,8 @@ from scipy import stats
 
 from studies.shear_porosity.analysis import VOLUME_THRESHOLD
 
-#: the early window of tau_peak, as fractions of the travel (module docstring)
-PEAK_WINDOW = (0.125, 0.375)
+#: the early window of tau_peak, u / d (module docstring)
+PEAK_WINDOW = (0.5, 1.5)
 #: the residual window: the last quarter of the travel
 RESIDUAL_START = 0.75
 #: the smallest peak (tau_peak / tau_residual - 1) named a peak
@@ -46,9 +49,9 @@ def seed_measures(run: dict) -> dict:
     """The per-seed measures of one run's result (module docstring)."""
     record = run["_record"]
     u = record["displacement"]
-    travel = u[-1]
-    early = (u >= PEAK_WINDOW[0] * travel) & (u <= PEAK_WINDOW[1] * travel)
-    late = u >= RESIDUAL_START * travel
+    d = run["diameter"]
+    early = (u >= PEAK_WINDOW[0] * d) & (u <= PEAK_WINDOW[1] * d)
+    late = u >= RESIDUAL_START * u[-1]
     tau_peak = float(record["tau"][early].mean())
     tau_residual = float(record["tau"][late].mean())
     return {"porosity_interior": run["consolidated"]["interior_porosity"],

@@ -14,18 +14,23 @@ from homogenize.shear_band import ShearBand
 from micro.dem.arrays import contact_arrays
 from micro.scenes.jenike import JenikeGeometry, jenike_measurements
 from studies.shear_porosity.analysis import SMOOTHING, smoothed
-from studies.shear_porosity.preparation import SIGMA, TARGETS
+from studies.shear_porosity.preparation import SIGMA
 
 
 def _style(result, presets):
-    return f"C{TARGETS.index(result['target_porosity'])}", \
-        ("-", "--", ":")[presets.index(result["preset"])]
+    return f"C{result['state_index']}", ("-", "--", ":")[presets.index(result["preset"])]
+
+
+def _state(result) -> str:
+    """The run's state for a label: the target porosity, or psi and its target."""
+    key, target = result["state"], result["target_porosity"]
+    return f"target {target:.2f}" if not key.startswith("psi") else f"{key}: {target:.3f}"
 
 
 def _label(result):
     c = result["consolidated"]
     return (f"{result['preset']}, eps_int = {c['interior_porosity']:.3f} "
-            f"(target {result['target_porosity']:.2f}): {result['behaviour']}")
+            f"({_state(result)}): {result['behaviour']}")
 
 
 def plot_stress(results, presets, path):
@@ -140,10 +145,8 @@ def plot_seed_bands(results, presets, path):
     grid of the travel (each seed's record interpolated)."""
     figure, axes = plt.subplots(1, 2, figsize=(13, 4.6), constrained_layout=True)
     for preset in presets:
-        for target in TARGETS:
-            runs = [r for r in results if r["preset"] == preset and r["target_porosity"] == target]
-            if not runs:
-                continue
+        for state in dict.fromkeys(r["state"] for r in results if r["preset"] == preset):
+            runs = [r for r in results if r["preset"] == preset and r["state"] == state]
             colour, line = _style(runs[0], presets)
             d = runs[0]["diameter"]
             travel = min(r["_record"]["displacement"][-1] for r in runs)
@@ -160,7 +163,7 @@ def plot_seed_bands(results, presets, path):
                 axis.fill_between(grid / d, curves.min(axis=0), curves.max(axis=0),
                                   color=colour, alpha=0.18, lw=0)
                 axis.plot(grid / d, curves.mean(axis=0), color=colour, ls=line, lw=1.5,
-                          label=f"{preset}, eps {target:.2f} ({len(runs)} seeds)")
+                          label=f"{preset}, {_state(runs[0])} ({len(runs)} seeds)")
     axes[0].set_ylabel(f"tau = F_s / (W L_z) [kPa], mean over {SMOOTHING:g} d")
     axes[1].set_ylabel("volumetric strain eps_v [%]")
     axes[1].axhline(0.0, color="k", lw=0.6)

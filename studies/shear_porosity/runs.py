@@ -33,7 +33,7 @@ def run(preset: str, target: float, trial: Trial, arrays: dict, *, particles: in
     Returns the results (means over the last quarter of the travel: "_end") and, under keys
     starting with "_", the record, engine, geometry and fitted band."""
     start = time.perf_counter()
-    engine, geometry, reading = real_law_engine(preset, arrays, particles, seed, inertial, mu)
+    engine, geometry, reading = real_law_engine(preset, trial, arrays, particles, seed, inertial, mu)
     d = geometry.diameter
     s = engine.state
     h0 = reading.lid_height

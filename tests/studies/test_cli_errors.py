@@ -120,6 +120,9 @@ CASES = [
     ("studies.shear_porosity", ["--inertial", "2"],
      ["argument --inertial: 2 is not allowed", "in (0, 0.01]"]),
     ("studies.shear_porosity", ["--travel", "-1"], ["argument --travel: -1 is not allowed"]),
+    ("studies.shear_porosity", ["--states", "loose"],
+     ["argument --states: invalid choice: 'loose'", "absolute", "psi"]),
+    ("studies.shear_porosity", ["--workers", "0"], ["argument --workers: 0 is not allowed"]),
     # studies.yield_locus
     ("studies.yield_locus", ["--inertial", "2"],
      ["argument --inertial: 2 is not allowed", "in (0, 1)"]),

@@ -11,14 +11,16 @@ from studies.shear_porosity.ensemble import (PEAK_RESOLVED, PEAK_WINDOW, behavio
                                              mean_interval, seed_measures, state_entry)
 
 
-def _run(seed, peak, residual, strain_end, porosity=0.17):
-    """A run whose tau is ``peak`` inside the peak window and ``residual`` elsewhere, and
-    whose eps_v ramps linearly to 4/3 ``strain_end`` (its mean over the last quarter is then
-    7/6 ``strain_end``)."""
-    u = np.linspace(0.0, 4.0, 401)
-    tau = np.where((u >= PEAK_WINDOW[0] * 4.0) & (u <= PEAK_WINDOW[1] * 4.0), peak, residual)
-    record = {"displacement": u, "tau": tau, "volumetric_strain": strain_end * u / 3.0}
-    return {"_record": record, "seed": seed, "particles": 600,
+def _run(seed, peak, residual, strain_end, porosity=0.17, travel=4.0, diameter=1.0):
+    """A run of ``travel`` d (discs of ``diameter`` m) whose tau is ``peak`` inside the peak
+    window and ``residual`` elsewhere, and whose eps_v ramps linearly to 4/3 ``strain_end``
+    (its mean over the last quarter is then 7/6 ``strain_end``)."""
+    u = np.linspace(0.0, travel, int(100 * travel) + 1) * diameter
+    tau = np.where((u >= PEAK_WINDOW[0] * diameter) & (u <= PEAK_WINDOW[1] * diameter), peak,
+                   residual)
+    record = {"displacement": u, "tau": tau,
+              "volumetric_strain": strain_end * u / (0.75 * travel * diameter)}
+    return {"_record": record, "seed": seed, "particles": 600, "diameter": diameter,
             "consolidated": {"interior_porosity": porosity, "cell_porosity": porosity + 0.015},
             "sigma_lid_mean": 3030.0, "sigma_lid_mean_over_target": 1.01,
             "split_sigma_slab": 3010.0, "split_sigma_walls": 3000.0}
@@ -31,6 +33,14 @@ def test_seed_measures_read_the_fixed_windows():
     # mean of u / 3 over u in [3, 4]: 7/6
     assert m["volumetric_strain"] == pytest.approx(0.03 * 7.0 / 6.0, rel=1e-3)
     assert m["lid_stress_error"] == pytest.approx(0.01)
+
+
+def test_peak_window_is_in_diameters():
+    """The peak window is fixed in u / d, so a 15 d travel of 2.5 um discs reads the same
+    early peak as a 4 d one (a window in fractions of the travel would read 1.9-5.6 d there)."""
+    m = seed_measures(_run(1, 1500.0, 1000.0, 0.03, travel=15.0, diameter=2.5e-6))
+    assert m["tau_peak"] == 1500.0 and m["tau_residual"] == 1000.0
+    assert m["volumetric_strain"] == pytest.approx(0.03 * 7.0 / 6.0, rel=1e-3)
 
 
 def test_mean_interval_is_the_student_t_interval():

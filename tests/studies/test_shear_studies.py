@@ -18,7 +18,7 @@ from micro.cli import run
 from studies import shear_band
 from studies.shear_porosity.analysis import BEHAVIOURS, behaviour
 from studies.shear_porosity.cli import main as shear_porosity_main
-from studies.shear_porosity.preparation import SIGMA, TARGETS
+from studies.shear_porosity.preparation import PSI_STATES, SIGMA, TARGETS
 
 
 @pytest.fixture(scope="module")
@@ -210,3 +210,41 @@ def test_friction_option_reaches_the_law():
     for mu in (0.1, MU):
         friction = study_cell("hooke", 91, 1, 1e-2, mu=mu).scene.contact.friction
         assert friction.mu_s == mu and friction.mu_d == mu
+
+
+@pytest.fixture(scope="module")
+def psi_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("shear_porosity_psi")
+    rows = shear_porosity_main(["--quick", "--states", "psi", "--laws", "hooke", "--out",
+                                str(out)])
+    return out, rows
+
+
+def test_psi_states_are_set_by_the_critical_state(psi_run):
+    """``--states psi``: the targets are eps_cs + psi (psi = -0.02, 0, +0.02) of the law's own
+    critical state; the loose target lies beyond the non-adhesive temporary law (its loosest
+    trial, mu_prep = 1, reached 0.199 on these 250 discs) and is prepared by the adhesive route.
+    Measured (seed 1): eps_cs = 0.2098 (200 periodic discs), reached psi -0.018, +0.007, +0.013.
+    Asserted: the targets, the keys, the order of the reached porosities, the dense state dense
+    of critical and the loose one loose of it, its trial adhesive."""
+    out, rows = psi_run
+    saved = json.loads((out / "results.json").read_text())
+    assert saved["state_definition"] == "psi"
+    law = saved["laws"]["hooke"]
+    eps_cs = law["critical_state"]["eps_cs"]
+    assert set(law["states"]) == {f"psi{psi:+.2f}" for psi in PSI_STATES}
+    for psi in PSI_STATES:
+        state = law["states"][f"psi{psi:+.2f}"]
+        assert state["psi_target"] == psi
+        assert state["target_porosity"] == pytest.approx(eps_cs + psi, abs=1e-4)
+        assert state["psi"] == pytest.approx(state["porosity_interior"] - eps_cs)
+    reached = [law["states"][f"psi{psi:+.2f}"]["porosity_interior"] for psi in PSI_STATES]
+    assert reached == sorted(reached)
+    assert law["states"]["psi-0.02"]["psi"] < 0.0 < law["states"]["psi+0.02"]["psi"]
+    loose = next(row for row in rows if row["state"] == "psi+0.02")
+    saved_rows = json.loads((out / "shear_porosity.json").read_text())
+    trials = saved_rows["preparation"]["trials"]["1/hooke"]
+    chosen = next(t for t in trials if t["mu_prep"] == loose["mu_prep"] and t["adhesive"])
+    assert chosen["fill_area_fraction"] < 0.74
+    with h5py.File(out / "shear_porosity.h5") as handle:
+        assert set(handle["hooke"]) == {f"psi{psi:+.2f}" for psi in PSI_STATES}

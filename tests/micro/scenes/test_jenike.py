@@ -242,6 +242,7 @@ def test_set_drive_holds_and_moves_the_ring():
     (dict(side_wall_friction=-0.1), "side_wall_friction"),
     (dict(lid_friction=float("nan")), "lid_friction"),
     (dict(floating_ring=1), "floating_ring"),
+    (dict(split_fraction=0.9), "split_fraction"),
 ])
 def test_bad_input_names_the_parameter(changes, name):
     with pytest.raises(ParameterError) as info:

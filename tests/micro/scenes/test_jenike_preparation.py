@@ -83,6 +83,35 @@ def test_consolidation_scene_is_the_temporary_law(cell):
         consolidation_scene(frictionless, 0.1)
 
 
+def test_the_adhesive_variant_keeps_the_laws_cohesion(cell):
+    """``adhesive=True``: only the friction is the temporary one; adhesion, plasticity and
+    every contact parameter stay the scene's."""
+    scene = cell.scene
+    adhesive = consolidation_scene(scene, 2.0, adhesive=True)
+    assert adhesive.contact.friction.mu_s == adhesive.contact.friction.mu_d == 2.0
+    assert adhesive.effects == scene.effects
+    assert adhesive.contact.normal == scene.contact.normal
+    with pytest.raises(ParameterError, match="adhesive"):
+        consolidation_scene(scene, 2.0, adhesive=1)
+
+
+def test_a_loose_fill_is_split_at_the_consolidated_mid_height():
+    """The loose fill of the adhesive route: filled at 0.55 and split at 0.5 phi / phi_c
+    (phi_c = 0.77: the split lies at mid-height of the packing the lid will make); the fill
+    below FILL_AREA_FRACTION only."""
+    split = 0.5 * 0.55 / 0.77
+    loose = consolidation_cell(400, model=table1_preset("hooke"), sigma=SIGMA, seed=3,
+                               inertial=1e-2, fill_area_fraction=0.55, split_fraction=split)
+    g = loose.geometry
+    height = g.lower_height + g.upper_height
+    assert g.y_gap == pytest.approx(split * height, rel=1e-12)
+    solid = float(np.sum(np.pi * loose.scene.particles.radius**2))
+    assert solid / (g.width * height) == pytest.approx(0.55, rel=1e-6)
+    with pytest.raises(ParameterError, match="fill_area_fraction"):
+        consolidation_cell(400, model=table1_preset("hooke"), sigma=SIGMA,
+                           fill_area_fraction=0.8)
+
+
 def test_settle_stops_by_its_rule(cell):
     engine = Engine(consolidation_scene(cell.scene, 0.0))
     # fewer steps allowed than one chunk: nothing runs, the reading is the current one
