@@ -7,9 +7,12 @@ ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 The original study's key finding: the macroscopic cohesion tau_c follows the maximal
 microscopic attraction f_min. Here kc (0 ... 8e8 N/m at k1 = 1e8, k2 = 2e8 N/m) and f0
 (2 ... 20 nN) are varied; for each law one yield locus at sigma_pre = 3 kPa on the periodic
-shear cell by the replicated shear test, as in ``studies.yield_locus`` (P packings presheared
-to a critical state, K snapshots each, points at 0.2-0.8 sigma_pre and the control, every
-preparation and curve a stored run in ``OUT/runs``; the locus with the joint bootstrap over the
+shear cell by the replicated shear test with the protocol of ``studies.yield_locus``
+(:data:`studies.yield_locus.PROTOCOL`: P packings presheared to a critical state, K snapshots
+each, points at 0.2-0.8 sigma_pre and the control, each after an unload at 0.1 of the shear
+rate and a rest of 10 t_c, sheared 0.3 and read over the window 0.15-0.3, tau_pre read by the
+same window on the continued preshears; every preparation and curve a stored run in
+``OUT/runs``; the locus with the joint bootstrap over the
 packings, :func:`studies.pipeline.runs.evaluate_replicated`) gives tau_c (the locus'
 cohesion) with its interval, and the fitted line tau_c = a + b |f_min| is reported with its
 interval (weighted least squares would need symmetric errors; the line is the ordinary fit, its
@@ -22,8 +25,8 @@ snapshots (:func:`studies.pipeline.runs.packing_measures`; for kc = 0 the law ha
 and the pull-off is f0 whatever F_N). The pull-off of a contact is set by the largest overlap
 it reached, not by the force it carries now: in the presheared packings the consolidation
 force is 2.5-7 times the mean normal force (quick: 1.85e-7 against 4.0e-8 N for kc = 2e8), and
-the cohesion follows |f_min| at the consolidation force (quick, five laws: r = 0.998) better
-than at the mean normal force (r = 0.93; both reported per law). A contact loaded to F_N and
+the cohesion follows |f_min| at the consolidation force (quick, five laws: r = 0.968) better
+than at the mean normal force (r = 0.85; both reported per law). A contact loaded to F_N and
 unloaded attracts at most |f_min| = (1 + kappa) f0 + kappa F_N (constant-k2 law, kappa =
 kc (k2 - k1)/(k1 (k2 + kc))). The 2D Love-Weber estimate F_N = pi sigma_pre d L_z / (phi Z)
 (:func:`micro.contact.groups.mean_contact_force`) is reported next to it.
@@ -62,6 +65,7 @@ from micro.dem.state import State
 from micro.dem.vtk import export
 from studies.pipeline.runs import (QUICK_CRITICAL, critical_preshear_spec, evaluate_replicated,
                                    replicated_runs)
+from studies.yield_locus import protocol_arguments
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 
@@ -138,7 +142,7 @@ def main(argv=None):
                       seed=options.seed, **(QUICK_CRITICAL if options.quick else {}))
             for kc, f0 in chosen]
     with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
-        tests = replicated_runs(runner, loci, FRACTIONS)
+        tests = replicated_runs(runner, loci, FRACTIONS, **protocol_arguments())
     rows, failures, strongest = [], [], None
     for (kc, f0), runs in zip(chosen, tests):
         # a failed run or a rejected locus is a result: reported, and left out of the fit;

@@ -86,6 +86,17 @@ PROTOCOL = {"failure_strain": 0.3, "failure_window": (0.15, 0.3), "relax_contact
 EARLY_WINDOW = (0.03, 0.12)
 
 
+def protocol_arguments(protocol: dict = PROTOCOL) -> dict:
+    """The keyword arguments of :func:`studies.pipeline.runs.replicated_runs` for ``protocol``
+    (default :data:`PROTOCOL`, the one every locus study shares): the curve steps
+    (failure strain, rest in contact times, unload speed as a fraction of the shear rate), the
+    failure window and ``references`` (tau_pre read on the continued preshears)."""
+    return {"failure_window": tuple(protocol["failure_window"]),
+            "references": protocol["tau_pre"] == "continuation",
+            **{key: protocol[key] for key in ("failure_strain", "relax_contacts",
+                                              "unload_speed")}}
+
+
 def law_list(text: str) -> list[str]:
     """An argparse ``type``: a comma-separated list of law names from :data:`LAWS`."""
     names = [name.strip() for name in text.split(",") if name.strip()]

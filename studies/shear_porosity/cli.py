@@ -1,8 +1,9 @@
 """Study: Jenike-cell shear of packings at three porosities (the original study's Figure 4).
 
 ``python -m studies.shear_porosity [--quick] [--out DIR] [--particles N] [--travel T]
-[--inertial I] [--laws NAME ...] [--friction MU] [--seeds K] [--seed S]`` (options, ranges and
-exit statuses: ``--help`` and ``docs/cli.md``; ``--presets`` is an alias of ``--laws``)
+[--inertial I] [--laws NAME ...] [--friction MU] [--states {absolute,psi}] [--seeds K]
+[--seed S] [--workers N] [--scheduler ADDRESS]`` (options, ranges and exit statuses: ``--help``
+and ``docs/cli.md``; ``--presets`` is an alias of ``--laws``)
 
 Three packings, 2D porosity eps = 0.16, 0.18, 0.20, are consolidated in the 2D Jenike cell
 (:mod:`micro.scenes.jenike`) under the lid stress sigma_N = 3 kPa and sheared at that lid stress
@@ -33,8 +34,27 @@ and its pull-off force (1 + kappa) f0 + kappa k1 delta_max (kappa = 0.8 for kc =
 with them, so such a packing is preconsolidated at about 20 kPa by its own fill. That was behind
 the earlier draft's tau of up to 22 kPa at 3.4 kPa.
 
-Seeds and states (``results.json``): each state (law, target porosity) is run from ``--seeds``
-packings (seeds S, S + 1, ...; default 3, quick 1), each prepared by its own mu_prep search;
+States (``--states``). ``absolute`` (the default): the original's interior porosities 0.16,
+0.18, 0.20 for every law, one preparation per seed shared by the laws (results.json keys
+"0.16", ...). ``psi``: the state parameters psi = eps - eps_cs = -0.02, 0, +0.02 (PSI_STATES)
+of each law's own critical-state porosity eps_cs at 3 kPa (measured first, below), so every law
+gets its own targets eps_cs + psi and its own preparation (keys "psi-0.02", "psi+0.00",
+"psi+0.02"; each entry gives ``psi_target`` and the reached ``psi``). A target looser than the
+non-adhesive temporary law reaches (its loosest trial, mu_prep = 1, by more than the
+tolerance) is prepared by the adhesive route of :mod:`studies.shear_porosity.preparation`: the
+cell filled at 0.55 and split at the consolidated mid-height, the law's own adhesion and
+plasticity on during the consolidation, mu_prep on (0.3, 1, 2); then the same switch to the
+real law with a fresh history. A state that no trial reaches within the tolerance is run at
+the closest trial and reported with the psi it has (``target_met`` false per run). A law whose
+critical state is not reached has no psi targets: results.json says so (no states), not a
+crash. The kc = 8e8 N/m law's eps_cs (0.39 on 2,000 periodic discs) lies beyond any
+consolidation: from the fill at 0.55 with its own cohesion the lid makes 0.286 (600 discs,
+mu_prep 0.5 and 1), so its psi states are all dense of critical (``--quick`` shows it).
+
+Seeds (``results.json``): each state (law, target porosity) is run from ``--seeds``
+packings (seeds S, S + 1, ...; default 3, quick 1), each prepared by its own mu_prep search
+(one task per seed, or per seed and law with ``psi``, on ``--workers`` processes or a
+dask.distributed ``--scheduler``);
 :mod:`studies.shear_porosity.ensemble` pools them: per law and state the means over the seeds
 of porosity_interior, porosity_cell, lid_stress_mean and lid_stress_error (relative to
 lid_stress_target), split_sigma_slab and split_sigma_walls, tau_peak (the mean tau over a
