@@ -3,6 +3,7 @@ Table 1), by the replicated shear test.
 
 ``python -m studies.yield_locus [--quick] [--laws hooke,kc2e8,kc8e8] [--particles N]
 [--inertial I] [--preparations P] [--snapshots K] [--kappa-s K] [--seed S] [--max-strain E]
+[--steps-per-contact N_c]
 [--failure-strain E] [--failure-window A,B] [--rest T] [--unload-speed F]
 [--tau-pre {continuation,record}] [--workers N] [--scheduler ADDRESS] [--fresh] --out DIR``
 (options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
@@ -59,6 +60,7 @@ import numpy as np
 
 from micro.cli import integer, real, run
 from micro.contact.presets import DEFAULT_F0, TABLE1
+from micro.contact.timestep import DEFAULT_STEPS_PER_CONTACT
 from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
@@ -322,6 +324,11 @@ def main(argv=None):
                                 "(default: %(default)g)")
     arguments.add_argument("--seed", type=integer(0), default=1,
                            help="seed of the first packing (the others: seed + 1, ...)")
+    arguments.add_argument("--steps-per-contact", type=real(10, 500),
+                           default=DEFAULT_STEPS_PER_CONTACT,
+                           help="N_c of the time step dt = t_c / N_c, in [10, 500] (default: "
+                                "%(default)g; below it with a warning: a regime study of the "
+                                "step)")
     arguments.add_argument("--max-strain", type=real(0.5, 50), default=None,
                            help="most preshear strain to reach a critical state (default: "
                                 f"{REPLICATED_SETTINGS['max_strain']:g})")
@@ -366,6 +373,8 @@ def main(argv=None):
     critical = dict(QUICK_CRITICAL if options.quick else {})
     if options.max_strain is not None:
         critical["max_strain"] = options.max_strain
+    if options.steps_per_contact != DEFAULT_STEPS_PER_CONTACT:
+        critical["steps_per_contact"] = options.steps_per_contact
     curve = {"failure_strain": failure_strain, "relax_contacts": options.rest,
              "unload_speed": options.unload_speed}
     references = options.tau_pre == "continuation"
@@ -381,6 +390,7 @@ def main(argv=None):
             tests[name] = runs.test
         results[name] = law_result(runs, locus, why, particles=settings["particles"],
                                    inertial=settings["inertial"], kappa_s=settings["kappa_s"])
+        results[name]["steps_per_contact"] = options.steps_per_contact
         if runs.test is not None and tuple(window) != EARLY_WINDOW and \
                 failure_strain >= EARLY_WINDOW[1]:
             results[name]["early_window"] = early_reading(runs)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from micro.contact.parameters import ContactModel
+from micro.contact.timestep import DEFAULT_STEPS_PER_CONTACT
 from micro.dem.engine import Engine
 from micro.dem.packing import random_packing
 from micro.dem.scene import Effects, LeesEdwards, Scene
@@ -131,7 +132,8 @@ def periodic_shear_cell(model: ContactModel, *, sigma: float, particles: int = 2
                         area_fraction: float = 0.82, seed: int = 0, kappa_s: float = 1e3,
                         inertial: float = 1e-3, effects: Effects = Effects(),
                         max_overlap: float = 1e-3,
-                        integral_gain: float | None = 0.0) -> ShearCell:
+                        integral_gain: float | None = 0.0,
+                        steps_per_contact: float = DEFAULT_STEPS_PER_CONTACT) -> ShearCell:
     """A Lees-Edwards cell of ``particles`` discs (d = 3 +- 0.5 um, TiO2 density) at the
     normal stress ``sigma`` [Pa], sheared at the inertial number ``inertial``.
 
@@ -139,7 +141,9 @@ def periodic_shear_cell(model: ContactModel, *, sigma: float, particles: int = 2
     packing (area fraction ``area_fraction``, overlaps below ``max_overlap`` d) is brought to
     sigma by the height servo while it shears. ``integral_gain``: of the height servo
     (:class:`~micro.dem.scene.LeesEdwards`; 0 proportional only, None the critically damped
-    PI servo, which holds sigma_yy within 1 % in steady shear).
+    PI servo, which holds sigma_yy within 1 % in steady shear). ``steps_per_contact``: N_c of
+    the time step dt = t_c / N_c (:class:`~micro.dem.scene.Scene`; below the default 50 with
+    an AuditWarning, for a regime study of the step).
     """
     if not isinstance(model, ContactModel):
         raise ParameterError("model", model, "a ContactModel")
@@ -155,6 +159,7 @@ def periodic_shear_cell(model: ContactModel, *, sigma: float, particles: int = 2
     scene = Scene(packing, scaled, box, effects=effects,
                   lees_edwards=LeesEdwards(record.shear_rate, normal_stress=sigma,
                                            integral_gain=integral_gain),
+                  steps_per_contact=steps_per_contact,
                   name=f"periodic-shear sigma={sigma:g}Pa")
     return ShearCell(scene, record, float(sigma))
 

@@ -46,6 +46,7 @@ from homogenize.yield_locus import evaluate
 from micro.cli import one_line
 from micro.contact import LudingParameters
 from micro.contact.presets import with_friction
+from micro.contact.timestep import DEFAULT_STEPS_PER_CONTACT
 from micro.dem.arrays import contact_arrays
 from micro.dem.engine import Engine, SimulationDiverged
 from micro.dem.scene import Scene
@@ -72,11 +73,14 @@ def model_of(spec: dict):
 
 def cell_of(spec: dict):
     """The periodic cell of a spec; ``integral_gain`` of the height servo if the spec has one
-    (the replicated test's: None, the PI servo), else proportional control."""
+    (the replicated test's: None, the PI servo), else proportional control; the time step's
+    ``steps_per_contact`` N_c if the spec has one, else the default 50."""
     return periodic_shear_cell(model_of(spec), sigma=spec["sigma_pre"],
                                particles=spec["particles"], seed=spec["seed"],
                                kappa_s=spec["kappa_s"], inertial=spec["inertial"],
-                               integral_gain=spec.get("integral_gain", 0.0))
+                               integral_gain=spec.get("integral_gain", 0.0),
+                               steps_per_contact=spec.get("steps_per_contact",
+                                                          DEFAULT_STEPS_PER_CONTACT))
 
 
 def warm_up(spec: dict) -> None:

@@ -126,6 +126,8 @@ CASES = [
     # studies.yield_locus
     ("studies.yield_locus", ["--inertial", "2"],
      ["argument --inertial: 2 is not allowed", "in (0, 1)"]),
+    ("studies.yield_locus", ["--steps-per-contact", "5"],
+     ["argument --steps-per-contact: 5 is not allowed", "in [10, 500]"]),
     ("studies.yield_locus", ["--particles", "0"],
      ["argument --particles: 0 is not allowed", "an integer in [16, 20000]"]),
     ("studies.yield_locus", ["--laws", "hooke,kc9e9"],

@@ -10,7 +10,7 @@ import pytest
 
 from micro.contact import table1_preset
 from micro.dem.engine import Engine
-from micro.dem.scene import Effects
+from micro.dem.scene import AuditWarning, Effects
 from micro.scenes.periodic_shear import periodic_shear_cell, shear_record
 from micro.scenes.protocol import steady_state
 from micro.scenes.yield_test import yield_test
@@ -99,6 +99,19 @@ def test_cell_rejects_bad_input(kwargs, name):
     with pytest.raises(ParameterError) as info:
         periodic_shear_cell(table1_preset("hooke"), **options)
     assert info.value.name == name
+
+
+def test_the_time_step_follows_steps_per_contact():
+    """dt = t_c / N_c: the cell of N_c = 20 steps 2.5 times as far as the default N_c = 50
+    (and says that it is coarser than the stable-step rule)."""
+    default = periodic_shear_cell(table1_preset("hooke"), sigma=SIGMA, particles=64)
+    with pytest.warns(AuditWarning, match="steps_per_contact = 20"):
+        coarse = periodic_shear_cell(table1_preset("hooke"), sigma=SIGMA, particles=64,
+                                     steps_per_contact=20)
+    assert coarse.scene.dt == pytest.approx(2.5 * default.scene.dt, rel=1e-12)
+    with pytest.raises(ParameterError, match="steps_per_contact"):
+        periodic_shear_cell(table1_preset("hooke"), sigma=SIGMA, particles=64,
+                            steps_per_contact=0.0)
 
 
 def test_shear_points_must_lie_below_the_preshear_stress():
