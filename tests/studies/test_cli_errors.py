@@ -27,6 +27,7 @@ COMMANDS = {
     "studies.cross_scale": True,
     "studies.effect_cost": True, "studies.fields": True, "studies.macro_check": True,
     "studies.shear_band": True, "studies.shear_porosity": True, "studies.yield_locus": True,
+    "studies.regime": True,
     "micro.bench": False, "micro.peer_physics": False, "micro.afm.bench": False, "micro.afm.sample": False,
     "macro.verify": True,
 }
