@@ -15,6 +15,14 @@ and split at 0.5 ADHESIVE_FILL / (1 - target), the mid-height of the packing the
 the law's own adhesion and plasticity stay on and only the friction is raised to mu_prep
 (:func:`micro.scenes.jenike_preparation.consolidation_scene` with ``adhesive=True``), mu_prep
 searched on ADHESIVE_MU_GRID; then the real law with a fresh history, as for every state.
+
+With a law given (``--states psi``: each law its own preparation) every trial is read after
+that switch, the real law relaxed at SIGMA, which is the packing that is sheared: an open
+structure partly collapses there (2,000 Hooke + f0 discs: 0.258-0.264 at the end of the
+adhesive consolidation, 0.221 after the switch in the one run sheared from it; non-adhesive
+trials by up to 0.008 on 250 discs), so the porosity before the switch aimed the search at
+the wrong packing. Without a law (``--states absolute``: one preparation shared by the laws)
+the trials are read before it, as the documented runs were.
 """
 
 from __future__ import annotations
@@ -36,9 +44,11 @@ PSI_STATES = (-0.02, 0.0, 0.02)
 #: the adhesive route's fill area fraction and mu_prep grid (module docstring). Measured on 600
 #: discs (seed 1, 3 kPa, mu = 0.5): Hooke + f0 from this fill at mu_prep = 2 reached eps_int
 #: 0.225 (0.216 from the standard fill 0.74, 0.214 without adhesion at mu_prep = 1); the
-#: kc = 8e8 N/m law 0.286 at mu_prep 0.5 and 1.0, far denser than its eps_cs (0.39)
+#: kc = 8e8 N/m law 0.286 at mu_prep 0.5 and 1.0, far denser than its eps_cs (0.39). On 2,000
+#: discs the grid (0.3, 1, 2) gave 0.258-0.264 at every point (seeds 1-4), too loose and never
+#: bracketing a target; mu_prep = 0 (frictionless, adhesive) is the grid's dense end
 ADHESIVE_FILL = 0.55
-ADHESIVE_MU_GRID = (0.3, 1.0, 2.0)
+ADHESIVE_MU_GRID = (0.0, 0.3, 1.0, 2.0)
 KAPPA_S = 1e3                     # stiffness number k1 / (sigma L_z) the laws are scaled to
 MU_GRID = (0.0, 0.1, 0.3, 1.0)    # preparation friction coefficients searched
 POROSITY_TOLERANCE = 0.005        # target met if |eps_int - target| <= this
@@ -82,23 +92,28 @@ def prepare(particles: int, seed: int, inertial: float, targets=TARGETS, *,
     """Temporary-law consolidations on the mu_prep grid (plus up to SEARCH_ROUNDS interpolated
     trials per target that the trials bracket but miss by more than POROSITY_TOLERANCE; the
     search is :func:`micro.scenes.preparation.search_mu_prep`). With ``preset`` (the law, of
-    contact friction ``mu``) the targets looser than the loosest of those trials by more than
-    POROSITY_TOLERANCE are searched again by the adhesive route (module docstring) on
-    ADHESIVE_MU_GRID. Returns (trials, chosen) with chosen[target] = (Trial, state arrays) of
-    the closest trial."""
+    contact friction ``mu``) every trial is read after the switch to that law, and the targets
+    looser than the loosest of those trials by more than POROSITY_TOLERANCE are searched again
+    by the adhesive route (module docstring) on ADHESIVE_MU_GRID. Returns (trials, chosen) with
+    chosen[target] = (Trial, state arrays before the switch) of the closest trial."""
     runs = {}
 
     def search(cell, grid, aims, adhesive, fill, split):
         def trial_at(mu_prep):
             engine = Engine(consolidation_scene(cell.scene, float(mu_prep), adhesive=adhesive))
             reading = settle(engine, cell)
+            arrays, steps = engine.state.arrays(), engine.state.step
+            if preset is not None:   # read after the switch to the real law (docstring)
+                engine, _, reading = real_law_engine(
+                    preset, Trial(mu_prep, 0.0, 0.0, 0, adhesive, fill, split), arrays,
+                    particles, seed, inertial, mu)
             s = engine.state
             geometry = cell.geometry
             trial = Trial(float(mu_prep),
                           interior_porosity(s.position, s.radius, geometry, reading.lid_height),
-                          float(cell_porosity(s.radius, geometry, reading.lid_height)), s.step,
+                          float(cell_porosity(s.radius, geometry, reading.lid_height)), steps,
                           adhesive, fill, split)
-            runs[(adhesive, trial.mu_prep)] = (trial, s.arrays())
+            runs[(adhesive, trial.mu_prep)] = (trial, arrays)
             return trial.interior_porosity
 
         search_mu_prep(trial_at, grid, aims, POROSITY_TOLERANCE, rounds=SEARCH_ROUNDS)
