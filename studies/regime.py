@@ -98,7 +98,8 @@ def compare(base: dict, variant: dict) -> dict:
     if all(protocols):                  # (older results.json files do not record it)
         changed.update({f"protocol {key}": [protocols[0].get(key), protocols[1].get(key)]
                         for key in sorted(set(protocols[0]) | set(protocols[1]))
-                        if protocols[0].get(key) != protocols[1].get(key)})
+                        if key not in SETTINGS
+                        and protocols[0].get(key) != protocols[1].get(key)})
     row = {"changed": changed, "wall_seconds": variant["wall_seconds"],
            "cost_per_packing": cost_per_packing(variant),
            "cost_ratio": cost_per_packing(variant) / cost_per_packing(base),
