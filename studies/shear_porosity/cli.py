@@ -148,7 +148,12 @@ tau at the end by up to 5 %; the names are noise-limited. Calibration (``--frict
 = 0.1 the Hooke + f0 law's critical porosity at 3 kPa is the original's 0.18 (eps_cs = 0.180);
 then 0.16 dilates (+2.2 %), 0.18 shears at constant volume (+0.4 %) and 0.20 compacts (-1.2 %),
 each with an interval over three seeds that says so, as the original's Figure 4 does; its peak
-and hardening are not resolved by three seeds (docs/results.md section 5).
+and hardening are not resolved by three seeds (docs/results.md section 5). States relative to
+the critical state (``--states psi --laws hooke --particles 2000 --travel 15 --seeds 4``, the
+preparation before trials were read after the switch): the dense state (psi = -0.020) peaks at
+1.26 [1.17, 1.36] times its residual and dilates by +1.5 [0.9, 2.1] %; the near-critical one
+(psi = -0.008) has no resolved peak and dilates by +0.5 %; the loose one was not reached by
+that preparation (docs/results.md section 5).
 
 Writes ``results.json`` (per law and state, above), ``shear_porosity_tau.png`` (tau,
 mobilised friction, normal stresses; first seed), ``shear_porosity_volume.png``,
