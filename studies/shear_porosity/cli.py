@@ -43,8 +43,9 @@ gets its own targets eps_cs + psi and its own preparation (keys "psi-0.02", "psi
 non-adhesive temporary law reaches (its loosest trial, mu_prep = 1, by more than the
 tolerance) is prepared by the adhesive route of :mod:`studies.shear_porosity.preparation`: the
 cell filled at 0.55 and split at the consolidated mid-height, the law's own adhesion and
-plasticity on during the consolidation, mu_prep on (0.3, 1, 2); then the same switch to the
-real law with a fresh history. A state that no trial reaches within the tolerance is run at
+plasticity on during the consolidation, mu_prep on (0, 0.3, 1, 2); then the same switch to the
+real law with a fresh history. In this mode every trial is read after that switch (the packing
+that is sheared). A state that no trial reaches within the tolerance is run at
 the closest trial and reported with the psi it has (``target_met`` false per run). A law whose
 critical state is not reached has no psi targets: results.json says so (no states), not a
 crash. The kc = 8e8 N/m law's eps_cs (0.39 on 2,000 periodic discs) lies beyond any
