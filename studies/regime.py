@@ -43,6 +43,7 @@ from pathlib import Path
 
 
 from micro.cli import CommandParser, run, writable_folder
+from micro.contact.timestep import DEFAULT_STEPS_PER_CONTACT
 from micro.validation import ParameterError
 from studies.runner import headline, output_folder, write_json
 
@@ -52,8 +53,6 @@ HOLD_ERRORS = 2.0
 Z95 = 1.959963984540054
 #: the settings a variant may change (results.json keys of one law)
 SETTINGS = ("particles", "inertial_number", "kappa_s", "steps_per_contact")
-#: the N_c of a results.json written before ``--steps-per-contact`` existed
-DEFAULT_STEPS_PER_CONTACT = 50.0
 
 
 def law_entry(folder: Path, law: str) -> dict:
@@ -72,7 +71,8 @@ def law_entry(folder: Path, law: str) -> dict:
         raise ParameterError("--law", law, f"one of the laws of {path}: "
                              f"{', '.join(laws) or 'none'}")
     entry = dict(results[law])
-    entry.setdefault("steps_per_contact", DEFAULT_STEPS_PER_CONTACT)
+    # a results.json written before ``--steps-per-contact`` existed ran at the default N_c
+    entry.setdefault("steps_per_contact", float(DEFAULT_STEPS_PER_CONTACT))
     entry["protocol"] = results.get("protocol", {})
     return entry
 
