@@ -117,7 +117,7 @@ def test_shear_is_physical(porosity_run):
         # the PI lid servo holds the dilating packing: mean lid stress -0.7 to +0.2 % off
         # 3 kPa (the proportional one lagged by +17.5 to +30 % at this I = 2e-3)
         assert abs(row["sigma_lid_mean_over_target"] - 1.0) < 0.02
-        # the slab across the gap carries the lid's normal stress (the 2 %; measured
+        # the slab across the gap carries the lid's normal stress (the 2 % criterion; measured
         # 0.997-1.002 over the shear); the wall reading of the split plane as well
         assert row["slab_over_lid"] == pytest.approx(1.0, abs=0.02)
         assert row["split_sigma_slab"] == pytest.approx(row["split_sigma_walls"], rel=0.03)

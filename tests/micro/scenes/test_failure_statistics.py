@@ -70,7 +70,7 @@ def test_critical_state_accepts_stationary_records():
 
 
 def test_critical_state_rejects_a_growing_volume_the_old_rule_accepts():
-    # the case: tau looks steady, the height still grows 3 % per 0.05 strain
+    # the measured case: tau looks steady, the height still grows 3 % per 0.05 strain
     cases = records(0.0, 50, seed=2, height_growth=0.6)
     assert not any(critical_state(*r).reached for r in cases)
     old = [steady_state(s, t, window=0.2, tolerance=0.03).reached for s, t, _ in cases]

@@ -196,6 +196,10 @@ def test_with_normal_stress_continues_the_jenike_run_and_sets_the_new_target():
 COHESIVE_LOW = 0.1 * SIGMA        # Pa
 PRESHEAR_TRAVEL = 3.0             # d at sigma_pre
 LOW_TRAVEL = 3.0                  # d at sigma_pre / 10
+#: the PI run's travel at sigma_pre / 10 [d] and where its steady window starts: the servo's
+#: time-mean error is read over u = 2-5 d, after the dilation rate has settled
+SERVO_TRAVEL = 5.0
+SERVO_STEADY_FROM = 2.0
 
 
 def _integral(engine, geometry):
@@ -215,12 +219,13 @@ def _time_mean_error(start, end, engine, geometry, stress):
     return (i1 - i0) / (gain * (n1 - n0) * stress * geometry.area)
 
 
-def _far_below(lid_integral_gain):
+def _far_below(lid_integral_gain, low_travel):
     """kc = 8e8 N/m preset (f0 = 5 nN, all effects on), 200 discs at I = 2e-3: consolidated and
-    presheared at 3 kPa, lid stress cut to 300 Pa, 20,000 steps (~400 t_c) at rest, sheared.
-    I = 2e-3 as in test_jenike.py: cheaper and harder on the servo than 1e-3 (its lag grows
-    with the dilation rate). The servo's integral term is read after 1 d of preshear, at its
-    end, after 1 d at 300 Pa and at the end (``integrals``)."""
+    presheared at 3 kPa, lid stress cut to 300 Pa, 20,000 steps (~400 t_c) at rest, sheared by
+    ``low_travel`` d. I = 2e-3 as in test_jenike.py: cheaper and harder on the servo than 1e-3
+    (its lag grows with the dilation rate). The servo's integral term is read after 1 d of
+    preshear, at its end, after SERVO_STEADY_FROM d at 300 Pa and at the end
+    (``integrals``)."""
     cell = jenike_cell(JENIKE_N, model=table1_preset("cohesive_kc8e8"), sigma=SIGMA,
                        porosity=0.18, seed=2, inertial=2e-3, kappa_s=1e3,
                        lid_integral_gain=lid_integral_gain)
@@ -235,10 +240,10 @@ def _far_below(lid_integral_gain):
     low = cell.consolidate(cell.with_normal_stress(engine, COHESIVE_LOW), 20_000)
     relaxed = cell.reading(low)
     records, overlaps = [], []
-    for k in range(int(2 * LOW_TRAVEL)):
+    for k in range(int(2 * low_travel)):
         records.append(cell.travel(low, 0.5 * geometry.diameter))
         overlaps.append(largest_overlaps(low))
-        if k == 1:
+        if k == int(2 * SERVO_STEADY_FROM) - 1:
             integrals.append(_integral(low, geometry))
     integrals.append(_integral(low, geometry))
     record = {key: np.concatenate([r[key] for r in records]) for key in records[0]}
@@ -249,14 +254,15 @@ def _far_below(lid_integral_gain):
 
 @pytest.fixture(scope="module")
 def cohesive_far_below():
-    """The run of :func:`_far_below` with the Jenike cell's default lid servo (PI)."""
-    return _far_below(None)
+    """The run of :func:`_far_below` with the Jenike cell's default lid servo (PI), SERVO_TRAVEL
+    d at 300 Pa."""
+    return _far_below(None, SERVO_TRAVEL)
 
 
 @pytest.fixture(scope="module")
 def cohesive_far_below_proportional():
     """The same run with the lid servo proportional only (``lid_integral_gain=0``)."""
-    return _far_below(0.0)
+    return _far_below(0.0, LOW_TRAVEL)
 
 
 @pytest.mark.slow
@@ -264,9 +270,10 @@ def test_cohesive_jenike_far_below_the_preshear_does_not_explode(cohesive_far_be
     """No explosion: finite state, every disc inside its ring and below the lid, the lid below
     twice the filled height H (the ring walls reach 2.5 H), overlaps bounded.
 
-    Measured on this cell (seed 2, I = 2e-3, 3 d at 3 kPa, then 3 d at 300 Pa; smooth ring
-    walls; the PI lid servo): lid at 1.26 H after the preshear, at most 1.68 H at 300 Pa
-    (proportional servo, whose lid runs 3 times the target there: 1.23 and 1.43 H). Largest
+    Measured on this cell (seed 2, I = 2e-3, 3 d at 3 kPa, then 5 d at 300 Pa; smooth ring
+    walls; the PI lid servo): lid at 1.26 H after the preshear, at most 1.68 H after 3 d at
+    300 Pa and 1.79 H after 5 d (proportional servo, 3 d, whose lid runs 3 times the target
+    there: 1.23 and 1.43 H). Largest
     overlaps 0.043 d (disc-disc) and 0.122 d (disc-wall) at the end of the preshear, at most
     0.050 and 0.108 d at 300 Pa (proportional: 0.033, 0.034, 0.054, 0.036 d). Large but bounded,
     and not an instability, nor the lid servo's doing: the largest disc-wall overlap sits on the
@@ -310,32 +317,35 @@ def test_cohesive_jenike_far_below_the_preshear_does_not_explode(cohesive_far_be
 @pytest.mark.slow
 def test_cohesive_jenike_lid_servo_stays_stable_far_below_the_preshear(cohesive_far_below):
     """The lid servo stays stable at a tenth of the preshear stress: the mean over each 1 d of
-    travel stays compressive and below sigma_pre / 2 (measured 314, 310 and 307 Pa here; the
-    proportional servo's 1,222, 906 and 892 Pa)."""
+    travel stays compressive and below sigma_pre / 2 (measured 314, 310, 307, 292 and 343 Pa
+    here; the proportional servo's 1,222, 906 and 892 Pa over its 3 d)."""
     c = cohesive_far_below
     g, record = c["geometry"], c["record"]
     travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
-    for start in np.arange(0.0, LOW_TRAVEL - 0.5, 1.0):
+    for start in np.arange(0.0, SERVO_TRAVEL - 0.5, 1.0):
         window = (travel >= start) & (travel < start + 1.0)
         assert 0.0 < record["sigma_lid"][window].mean() < 0.5 * SIGMA, start
 
 
 @pytest.mark.slow
 def test_the_lid_servo_holds_the_preshear_and_a_tenth_of_it(cohesive_far_below):
-    """The PI lid servo (the default) holds 3 kPa and 300 Pa in steady shear of this dilating
-    cohesive packing. Time means over every step (from the integral term,
-    :func:`_time_mean_error`): within 1 % at 3 kPa (last 2 d of the preshear) and 2 % at 300 Pa
-    (u >= 1 d). Measured on seeds 2 and 3 over 2 d of travel, the lid's mean stress above the
-    target: 3 kPa +0.08, +0.05 %; 300 Pa +0.72, +1.14 % (the rest is the integral's lag behind a
-    dilation rate that still changes: I = -6 and -14 F* there, the proportional servo's lag);
-    +0.12 % and -0.69 % here. The sampled readings (50 per d) only estimate these means: over
-    seeds 2-5 -0.3 to +0.4 % at 3 kPa and -1.1 to +6.1 % at 300 Pa (the lid force of ~20
-    contacts swings by tens of per cent), held to 3 % and 10 %."""
+    """The PI lid servo (the default) holds 3 kPa and 300 Pa within 1 % in steady shear of this
+    dilating cohesive packing. Time means over every step (from the integral term,
+    :func:`_time_mean_error`): 3 kPa over the last 2 d of the preshear, 300 Pa over u = 2-5 d
+    (after 2 d at 300 Pa, when the dilation rate has settled). Measured, the lid's mean stress
+    above the target (seeds 2-5, a script with this run's steps but 1 d chunks at 300 Pa): 3 kPa
+    -0.12, -0.07, -0.03, +0.09 %; 300 Pa over u = 2-5 d -0.01, -0.36, -0.07, +0.28 % (-0.12 and
+    +0.18 % in this test's run), against +1.02, -0.32, -0.01, +0.40 % over u = 1-3 d, where the
+    integral still lags a dilation rate that changes (I = -6 to -14 F* there, the proportional
+    servo's lag). So the bound 1 % is about three times the largest measured |error|. The
+    sampled readings (50 per d) only estimate these means: over seeds 2-5 -0.3 to +0.4 % at
+    3 kPa and -1.1 to +6.1 % at 300 Pa (u >= 1 d; the lid force of ~20 contacts swings by tens
+    of per cent; +4.4 % here), held to 3 % and 10 %."""
     c = cohesive_far_below
     g, record, pre, (i1, i2, i3, i4) = c["geometry"], c["record"], c["pre"], c["integrals"]
     engine = c["engine"]
     assert abs(_time_mean_error(i1, i2, engine, g, SIGMA)) < 0.01
-    assert abs(_time_mean_error(i3, i4, engine, g, COHESIVE_LOW)) < 0.02
+    assert abs(_time_mean_error(i3, i4, engine, g, COHESIVE_LOW)) < 0.01
     late_pre = pre["shear_displacement"] >= (PRESHEAR_TRAVEL - 2.0) * g.diameter
     assert pre["sigma_lid"][late_pre].mean() == pytest.approx(SIGMA, rel=0.03)
     travel = (record["shear_displacement"] - c["relaxed"].shear_displacement) / g.diameter
