@@ -91,18 +91,33 @@ def consolidation_stress(test, settings: CheckSettings) -> float:
     return float(locus.sigma_1) if locus is not None else float(test.sigma_pre + test.tau_pre)
 
 
-def dem_runs(runner, law: dict, settings: CheckSettings):
+def preparation_specs(law: dict, settings: CheckSettings) -> list:
+    """The ``critical_preshear`` specs of the periodic replicated test of ``law`` (k1, k2, kc,
+    f0, mu, restitution and optionally phi_f): ``settings.preparations`` packings, seeds
+    ``settings.seed``, ``settings.seed + 1``, ..."""
+    return [critical_preshear_spec(**law, particles=settings.particles,
+                                   seed=settings.seed + k, inertial=settings.inertial,
+                                   kappa_s=settings.kappa_s, sigma_pre=settings.sigma_pre,
+                                   snapshots=settings.snapshots, **settings.critical)
+            for k in range(settings.preparations)]
+
+
+def periodic_runs(runner, laws: list, settings: CheckSettings) -> list:
+    """The periodic replicated tests (:class:`studies.pipeline.runs.ReplicatedRuns`) of
+    ``laws`` (dicts of :func:`preparation_specs`) with the check's curve steps, failure window
+    and references, all through ``runner`` in one map."""
+    return replicated_runs(runner, [preparation_specs(law, settings) for law in laws],
+                           FRACTIONS, failure_window=settings.failure_window,
+                           references=settings.references, **settings.curve)
+
+
+def dem_runs(runner, law: dict, settings: CheckSettings, runs=None):
     """The DEM of the check for the contact ``law`` (k1, k2, kc, f0, mu, restitution and
     optionally phi_f): the periodic replicated test (:class:`studies.pipeline.runs.
-    ReplicatedRuns`) and, if it has a test, the boxes {sigma_3: [results]} (else None)."""
-    specs = [critical_preshear_spec(**law, particles=settings.particles,
-                                    seed=settings.seed + k, inertial=settings.inertial,
-                                    kappa_s=settings.kappa_s, sigma_pre=settings.sigma_pre,
-                                    snapshots=settings.snapshots, **settings.critical)
-             for k in range(settings.preparations)]
-    (runs,) = replicated_runs(runner, [specs], FRACTIONS,
-                              failure_window=settings.failure_window,
-                              references=settings.references, **settings.curve)
+    ReplicatedRuns`; ``runs`` if given, that test already run by :func:`periodic_runs` with
+    these settings) and, if it has a test, the boxes {sigma_3: [results]} (else None)."""
+    if runs is None:
+        (runs,) = periodic_runs(runner, [law], settings)
     if runs.test is None:
         return runs, None
     fill = settings.box_fill or runs.packing()["area_fraction"]

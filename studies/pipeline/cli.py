@@ -9,36 +9,40 @@
 2. **Parameter sets** that carry the fit's uncertainty (:mod:`studies.pipeline.uncertainty`):
    the central (f0, kc), the two sets at the ends of the 95 % interval of the pull-off force at
    the typical contact force and, in the default mode, two conjugate sets of unchanged pull-off.
-3. **DEM**: per set a periodic simple-shear cell (the wall-free reference of the Jenike cell;
-   200 discs, kappa_s = 1e3, I = 1e-3) is presheared at sigma_pre = 3 kPa to steady state, then
-   sheared to failure at 0.2-0.8 sigma_pre (:mod:`micro.scenes.yield_test`). All preshears, then
-   all shear points, run in parallel through a process pool or a dask.distributed cluster. The
-   same packing seed for every set (common random numbers) keeps the differences between sets
-   free of packing-to-packing scatter. Every finished run is stored in ``runs/``
-   (:class:`studies.runner.Runner`): an interrupted pipeline rerun with the same options reuses
-   them.
-4. **Homogenization**: yield locus per set (:func:`homogenize.yield_locus.evaluate`: phi_lin,
-   cohesion, sigma_c, sigma_1, ffc with the DEM-scatter intervals), the band of the loci, the
-   coarse-grained fields of the central presheared cell (Gaussian w = d/2 on a d/4 grid, at
-   least the kernel's support, 5 w, inside the periodic box, whose images the kernel does not
-   wrap).
+3. **DEM**: per set a replicated shear test on the periodic simple-shear cell (the wall-free
+   reference of the Jenike cell; :mod:`micro.scenes.replicated_test` with the yield-locus
+   protocol of ``studies.yield_locus``, docs/physics.md section 8): four 400-disc packings
+   (kappa_s = 1e3, I = 1e-2) presheared at sigma_pre = 3 kPa to a critical state (trend test
+   on tau and volume), two snapshots of each, tau unloaded, then sheared at 0.2-0.8 sigma_pre
+   and at the control sigma_pre; the failure stress the window mean over strain 0.15-0.3, tau_pre
+   by the same statistic on the continued preshear. Every set uses the same packing seeds
+   (common random numbers), so the differences between sets are free of packing-to-packing
+   scatter. All runs go in parallel through a process pool or a dask.distributed cluster;
+   every finished run is stored in ``runs/`` (:class:`studies.runner.Runner`): an interrupted
+   pipeline rerun with the same options reuses them.
+4. **Homogenization**: yield locus per set (:func:`studies.pipeline.runs.evaluate_replicated`:
+   phi_lin, cohesion, sigma_c, sigma_1, ffc with bootstrap intervals over the packings), the
+   band of the loci, the coarse-grained fields of the central set's first presheared packing
+   (Gaussian w = d/2 on a d/4 grid, at least the kernel's support, 5 w, inside the periodic
+   box, whose images the kernel does not wrap).
 5. **Continuum prediction** (:mod:`studies.cross_scale.check`, docs/cross_scale.md): the
-   central law's replicated shear test on the periodic cell (four packings) gives c, phi (Davis'
-   reading with the measured dilatancy psi) with intervals over the packings; the Mohr-Coulomb
-   FEM biaxial (:mod:`macro.biaxial`) then predicts the peak sigma_1 of DEM biaxial boxes of the
-   same law, which it never saw, at sigma_3 = 0 - 1 sigma_pre; each prediction holds or not
-   against the boxes' mean and interval. (The split box's consistency check is
-   ``python -m studies.macro_check``: it returns the locus it is handed.)
+   central set's replicated test gives c, phi (Davis' reading with the measured dilatancy psi)
+   with intervals over the packings; the Mohr-Coulomb FEM biaxial (:mod:`macro.biaxial`) then
+   predicts the peak sigma_1 of DEM biaxial boxes of the same law, which it never saw, at
+   sigma_3 = 0 - 1 sigma_pre; each prediction holds or not against the boxes' mean and
+   interval. (The split box's consistency check is ``python -m studies.macro_check``: it
+   returns the locus it is handed.)
 6. **Report** in ``--out`` (default ``results/pipeline``): ``report.md`` and the self-contained
    ``report.html``, ``results.json``, ``pipeline.h5`` (AFM data, fit, shear records, points,
    loci), the VTK fields (``fields.vti``, ``cell_*.vtu``, ``fem_biaxial_*.vtu``) and the PNG
    figures. The last printed line is a JSON object with the headline numbers.
 
-``--quick`` (under 2 minutes on 2 cores): 100 discs at I = 1e-2, three shear points, the three
-central/low/high sets, a coarse FEM mesh: a faster but noisier locus (see the report's note).
+``--quick``: three sets, three 64-disc packings of one snapshot each with a shorter
+critical-state test, a coarse FEM mesh: a chain check, not a measurement (see the report's
+note).
 
-The report says whether the adhesion uncertainty is resolved at all: a paired t-test of the
-shear stresses of the low and high sets at the same normal stresses.
+The report says whether the adhesion uncertainty is resolved at all: a paired t-test, over the
+packings, of the high and the low set's failure stresses at the same normal stresses.
 """
 
 from __future__ import annotations
@@ -58,7 +62,6 @@ from scipy import stats
 from homogenize.coarse_grain import Gaussian, Grid, coarse_grain
 from homogenize.field_io import write_hdf5, write_vtk
 from homogenize.snapshot import Snapshot
-from homogenize.yield_locus import evaluate
 from micro.afm.fit import fit_pull_off
 from micro.afm.io import ImplausibleDataWarning, read_pull_off_csv
 from micro.cli import integer, one_line, real, run
@@ -68,14 +71,17 @@ from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.dem.vtk import export
-from studies.cross_scale.check import CheckSettings, dem_runs as check_runs, evaluate_check
+from studies.cross_scale.check import (CheckSettings, dem_runs as check_runs, evaluate_check,
+                                       periodic_runs, preparation_specs)
+from studies.cross_scale.cli import protocol_settings
 from studies.afm_fit import add_afm_options, bond_number, check_afm_options, plot as afm_figure
 from studies.pipeline import report
-from studies.pipeline.runs import QUICK_CRITICAL, preshear_spec, yield_runs
+from studies.pipeline.runs import QUICK_CRITICAL, evaluate_replicated
 from studies.pipeline.uncertainty import (NOMINAL_AREA_FRACTION, NOMINAL_COORDINATION,
                                           parameter_sets, typical_contact_force)
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             plain, write_json)
+from studies.yield_locus import law_result
 
 SIGMA_PRE = 3e3      # Pa
 DIAMETER = 3e-6      # m, mean disc diameter of the cells (and their thickness L_z)
@@ -83,37 +89,39 @@ DIAMETER = 3e-6      # m, mean disc diameter of the cells (and their thickness L
 
 @dataclass(frozen=True)
 class Mode:
-    """Sizes of one pipeline mode."""
+    """Sizes of one pipeline mode: whether the conjugate sets run, the AFM fit's bootstrap
+    replicates, the replicated shear test of every set and the continuum check (one
+    :class:`studies.cross_scale.check.CheckSettings`: the central set's test is the check's)."""
 
     name: str
-    particles: int
-    inertial: float
-    fractions: tuple
-    failure_strain: float
     conjugate: bool
     bootstrap: int
     check: CheckSettings
     note: str
 
 
+#: the yield-locus protocol of every replicated test of the pipeline (docs/physics.md section
+#: 8): the curve steps, the failure window and tau_pre from the continued preshears
+PROTOCOL = protocol_settings("yield_locus")
 MODES = {
-    "default": Mode("default", 200, 1e-3, (0.2, 0.4, 0.6, 0.8), 0.3, True, 2000,
+    "default": Mode("default", True, 2000,
                     CheckSettings(particles=400, box_particles=400, preparations=4,
-                                  snapshots=2, boxes=4, fem_ny=8),
-                    "200 discs per cell at I = 1e-3, four shear points, five parameter sets; "
-                    "the continuum prediction on 400-disc cells and boxes."),
-    "quick": Mode("quick", 100, 1e-2, (0.2, 0.4, 0.6, 0.8), 0.2, False, 500,
+                                  snapshots=2, boxes=4, fem_ny=8, **PROTOCOL),
+                    "Five parameter sets, each a replicated shear test of four 400-disc "
+                    "packings (two snapshots each) at I = 1e-2; the continuum prediction on "
+                    "the central set's test and 400-disc boxes."),
+    "quick": Mode("quick", False, 500,
                   CheckSettings(particles=64, box_particles=64, preparations=3, snapshots=1,
                                 boxes=3, fem_ny=4, critical=QUICK_CRITICAL,
-                                confinement=(0.0, 0.5, 1.0)),
-                  "Quick mode gives up accuracy for time: 100 discs per cell at I = 1e-2 (ten "
-                  "times the default rate, at the edge of the quasi-static regime), a shorter "
-                  "failure strain (0.2), no conjugate sets, a continuum prediction from three "
-                  "64-disc cells and three 64-disc boxes at each of sigma_3 = 0, 0.5, 1 "
-                  "sigma_pre (a chain check: "
+                                confinement=(0.0, 0.5, 1.0), **PROTOCOL),
+                  "Quick mode gives up accuracy for time: three parameter sets (no conjugate "
+                  "sets), each a replicated shear test of three 64-disc packings (one "
+                  "snapshot each) with a shorter critical-state test, a continuum prediction "
+                  "from the central set's test and three 64-disc boxes at each of sigma_3 = "
+                  "0, 0.5, 1 sigma_pre (a chain check: "
                   "their sizes bias it and its intervals are wide, docs/cross_scale.md) on a "
-                  "coarse FEM mesh (ny = 4). Its locus scatters more than the default one; use the default "
-                  "for numbers."),
+                  "coarse FEM mesh (ny = 4). Its loci scatter more than the default ones; use "
+                  "the default for numbers."),
 }
 
 
@@ -135,7 +143,8 @@ def _arguments(argv):
     arguments.add_argument("--seed", type=integer(0, 2**32 - 1), default=1,
                            help="packing seed (all parameter sets)")
     arguments.add_argument("--particles", type=integer(16, 20000), default=None,
-                           help="discs per cell (default: the mode's, 200; quick 100)")
+                           help="discs per periodic cell of every replicated test (default: "
+                                "the mode's, 400; quick 64)")
     add_run_options(arguments, store=True)
     options = arguments.parse_args(argv)
     check_afm_options(arguments, options)
@@ -166,42 +175,52 @@ def _ok(run: dict) -> bool:
     return "failed" not in run
 
 
-def _locus(chain):
-    """(locus dict, None) or (None, why not) for one chain."""
-    pre = chain["preshear"]
-    if not _ok(pre):
-        return None, f"preshear failed: {pre['failed']}"
-    shear_points = [(p["sigma"], p["tau"]) for p in chain["points"] if _ok(p)]
-    if len(shear_points) < 2:
-        return None, (f"{len(shear_points)} of {len(chain['points'])} shear points finished; "
-                      f"a locus needs 2")
-    tau_pre = pre["steady"]["tau"]
-    try:
-        return evaluate((pre["sigma_pre"], tau_pre), shear_points,
-                        above_tolerance=0.1 * tau_pre).to_dict(), None
-    except ValueError as error:          # homogenize's checks: the locus is rejected
-        return None, f"locus rejected: {one_line(error)}"
+def _chain(parameter_set, runs, specs, check):
+    """One parameter set's chain: the set, its replicated test (:func:`studies.yield_locus.
+    law_result`: tau_pre, the control and the points with intervals, flags, critical-state
+    strains, the locus; or ``failed``), the locus (dict) or why none (``error``), the seeds of
+    the packings that reached a critical state and, per shear point, each such packing's mean
+    failure stress over its snapshots [Pa] (``packing_tau``: the pairs of the adhesion test)."""
+    if runs.test is None:
+        locus, why = None, runs.failed
+    else:
+        locus, why = evaluate_replicated(runs.test)
+    seeds = [spec.params["seed"] for spec, pre in zip(specs, runs.preparations) if _ok(pre)]
+    packing_tau = ([] if runs.test is None else
+                   [[float(v) for v in point.values.mean(axis=1)] for point in runs.test.points])
+    return {"set": parameter_set.to_dict(),
+            "test": law_result(runs, locus, why, particles=check.particles,
+                               inertial=check.inertial, kappa_s=check.kappa_s),
+            "failed_seeds": [spec.params["seed"] for spec, pre in zip(specs, runs.preparations)
+                             if not _ok(pre)],
+            "locus": None if locus is None else locus.to_dict(), "error": why,
+            "seeds": seeds, "packing_tau": packing_tau}
 
 
-def _paired(chains, first, second):
-    """Shear stresses of the sets ``first`` and ``second`` at the same target normal stresses
-    (points that finished in both)."""
-    by_role = {c["set"]["role"]: {p["target_sigma"]: p for p in c["points"] if _ok(p)}
-               for c in chains if _ok(c["preshear"])}
+def _packing_differences(chains, first, second):
+    """Per packing seed that reached a critical state in both sets ``first`` and ``second``:
+    the mean over the shear points of tau(first) - tau(second) [Pa] (each tau the packing's
+    mean over its snapshots; the same seed is the same initial packing, common random
+    numbers)."""
+    by_role = {c["set"]["role"]: c for c in chains if c["packing_tau"]}
     if first not in by_role or second not in by_role:
-        return np.empty(0), np.empty(0)
-    common = sorted(set(by_role[first]) & set(by_role[second]))
-    return (np.array([by_role[first][s]["tau"] for s in common]),
-            np.array([by_role[second][s]["tau"] for s in common]))
+        return np.empty(0)
+    a, b = by_role[first], by_role[second]
+    common = sorted(set(a["seeds"]) & set(b["seeds"]))
+    return np.array([np.mean([ta[a["seeds"].index(seed)] - tb[b["seeds"].index(seed)]
+                              for ta, tb in zip(a["packing_tau"], b["packing_tau"])])
+                     for seed in common])
 
 
 def _band(chains, sigma_pre):
-    """Envelope of the loci, and whether the adhesion uncertainty is resolved: the shear
-    stresses of the high and low sets at the same target normal stresses, compared by a paired
-    t-test (:func:`scipy.stats.ttest_rel`; resolved if p < 0.05). The pairs are the
-    best-determined comparison: the cohesion itself is an extrapolation to sigma = 0 that
-    trades off against phi_lin. With conjugate sets also their largest mean shear-stress
-    deviation from the central set (same pull-off: the DEM noise seen directly).
+    """Envelope of the loci, and whether the adhesion uncertainty is resolved: per packing seed
+    the mean difference of the high and the low set's failure stresses at the same normal
+    stresses, one pair per packing (:func:`_packing_differences`), tested against zero by a
+    paired t-test (:func:`scipy.stats.ttest_1samp`; resolved if p < 0.05; the points of one
+    packing are correlated, so the packing is the unit). The pairs are the best-determined
+    comparison: the cohesion itself is an extrapolation to sigma = 0 that trades off against
+    phi_lin. With conjugate sets also their largest mean deviation from the central set (same
+    pull-off: the DEM noise seen directly).
 
     Loci or pairs that are missing (a failed run, a rejected locus) are left out and said so:
     ``envelope`` is None without any locus, ``adhesion_effect`` holds ``why`` instead of a test
@@ -218,31 +237,32 @@ def _band(chains, sigma_pre):
                     sigma_c_range=(min(lc["sigma_c"] for lc in loci),
                                    max(lc["sigma_c"] for lc in loci)),
                     ffc_range=(min(lc["ffc"] for lc in loci), max(lc["ffc"] for lc in loci)))
-    high, low = _paired(chains, "high", "low")
-    if high.size >= 2:
-        pairs = high - low
-        test = stats.ttest_rel(high, low)
+    pairs = _packing_differences(chains, "high", "low")
+    if pairs.size >= 2:
+        test = stats.ttest_1samp(pairs, 0.0)
         p_value = float(test.pvalue) if math.isfinite(test.pvalue) else 1.0
         band["adhesion_effect"] = {
             "difference": float(pairs.mean()), "pairs": int(pairs.size),
             "standard_error": float(pairs.std(ddof=1) / math.sqrt(pairs.size)),
             "p_value": p_value, "resolved": bool(p_value < 0.05)}
     else:
-        band["adhesion_effect"] = {"why": f"{high.size} shear point(s) finished in both the "
-                                          f"high and the low set; the paired test needs 2"}
-    conjugates = []
-    for role in ("conjugate+", "conjugate-"):
-        tau, central = _paired(chains, role, "central")
-        if tau.size:
-            conjugates.append(float(np.mean(tau - central)))
+        band["adhesion_effect"] = {"why": f"{pairs.size} packing(s) reached a critical state "
+                                          f"in both the high and the low set; the paired "
+                                          f"test needs 2"}
+    conjugates = [float(np.mean(d)) for d in (_packing_differences(chains, role, "central")
+                                              for role in ("conjugate+", "conjugate-"))
+                  if d.size]
     band["conjugate_deviation"] = max(map(abs, conjugates)) if conjugates else None
     return band
 
 
-def _fields(chain, out):
-    """Coarse-grained fields and particle/contact VTK of a presheared cell."""
-    scene = Scene.from_json(chain["preshear"]["scene_json"])
-    engine = Engine(scene, state=State.from_arrays(scene, chain["preshear"]["arrays"]))
+def _fields(runs, out):
+    """Coarse-grained fields and particle/contact VTK of a presheared cell: the first snapshot
+    of the first packing of ``runs`` (a :class:`studies.pipeline.runs.ReplicatedRuns`) that
+    reached a critical state."""
+    first = runs.good[0]
+    scene = Scene.from_json(first["scene_json"])
+    engine = Engine(scene, state=State.from_arrays(scene, first["snapshots"]["0"]))
     engine.advance(1, observe=True)
     snapshot = Snapshot(**contact_arrays(engine))
     d = scene.particles.mean_diameter
@@ -260,7 +280,10 @@ def _fields(chain, out):
     return fields
 
 
-def _write_hdf5(path, data, fit, chains):
+def _write_hdf5(path, data, fit, chains, tests):
+    """AFM data and fit; per set (``chains/<role>``) its f0, kc, pull-off, each packing's
+    steady preshear record (``preshear/seed_<s>``: strain, tau, sigma), the points (sigma,
+    tau), their per-curve values (points, packings, snapshots), the control and the locus."""
     with h5py.File(path, "w") as handle:
         for name in ("preload", "pull_off", "preload_sigma", "pull_off_sigma"):
             if getattr(data, name) is not None:
@@ -268,18 +291,24 @@ def _write_hdf5(path, data, fit, chains):
         for key in ("f0", "kc", "kappa", "k1", "k2"):
             handle["afm"].attrs[key] = getattr(fit, key)
         handle["afm/covariance"] = fit.covariance
-        for chain in chains:
+        for chain, runs in zip(chains, tests):
             group = handle.create_group(f"chains/{chain['set']['role']}")
             for key in ("f0", "kc", "pull_off"):
                 group.attrs[key] = chain["set"][key]
-            if not _ok(chain["preshear"]):
-                group.attrs["failed"] = chain["preshear"]["failed"]
+            for seed, pre in zip(chain["seeds"], runs.good):
+                for key, values in pre["steady"].items():
+                    group[f"preshear/seed_{seed}/{key}"] = values
+            if runs.test is None:
+                group.attrs["failed"] = runs.failed
                 continue
-            for key, values in chain["preshear"]["record"].items():
-                group[f"preshear/{key}"] = values
-            done = [p for p in chain["points"] if _ok(p)]
-            group["shear_points"] = np.array([(p["sigma"], p["tau"]) for p in done]).reshape(-1, 2)
+            test = runs.test
+            group["shear_points"] = np.array(test.shear_points).reshape(-1, 2)
             group["shear_points"].attrs["columns"] = "sigma [Pa], tau [Pa]"
+            group["shear_point_values"] = np.array([p.values for p in test.points])
+            group["shear_point_values"].attrs["axes"] = "point, packing, snapshot [Pa]"
+            group.attrs["seeds"] = chain["seeds"]
+            group.attrs["sigma_pre"], group.attrs["tau_pre"] = test.sigma_pre, test.tau_pre
+            group.attrs["control"] = (test.control.sigma, test.control.tau)
             if chain["locus"] is not None:
                 for key in ("phi_lin", "cohesion", "sigma_c", "sigma_1", "ffc"):
                     group.attrs[key] = chain["locus"][key]
@@ -292,15 +321,12 @@ def _failures(chains, continuum, field_error):
     out = []
     for chain in chains:
         role = chain["set"]["role"]
-        if not _ok(chain["preshear"]):
-            out.append({"stage": "DEM preshear", "what": role, "why": chain["preshear"]["failed"]})
-            continue
-        for point in chain["points"]:
-            if not _ok(point):
-                out.append({"stage": "DEM shear point", "what": f"{role} at "
-                            f"{point['target_sigma']:.0f} Pa", "why": point["failed"]})
+        for seed, why in zip(chain["failed_seeds"], chain["test"]["failed_preparations"]):
+            out.append({"stage": "DEM preshear", "what": f"{role}, packing seed {seed}",
+                        "why": why})
         if chain["locus"] is None:
-            out.append({"stage": "yield locus", "what": role, "why": chain["error"]})
+            stage = "DEM replicated test" if not chain["packing_tau"] else "yield locus"
+            out.append({"stage": stage, "what": role, "why": chain["error"]})
     if field_error:
         out.append({"stage": "fields", "what": "central cell", "why": field_error})
     if continuum["why_not"]:
@@ -315,26 +341,23 @@ def _failures(chains, continuum, field_error):
     return out
 
 
-def _dem_runs(options, mode, particles, fit, sets, runner):
-    """All preshears, then all shear points of the sets that reached a steady state; returns
-    (preshear results, shear-point results per set)."""
-    base = {"k1": fit.k1, "k2": fit.k2, "phi_f": fit.phi_f, "mu": options.mu,
-            "restitution": 0.5, "particles": particles, "seed": options.seed,
-            "inertial": mode.inertial, "kappa_s": 1e3, "sigma_pre": SIGMA_PRE, "max_strain": 2.0}
-    tests = yield_runs(runner, [preshear_spec(**base, f0=s.f0, kc=s.kc) for s in sets],
-                       mode.fractions, mode.failure_strain)
-    return [t.pre for t in tests], [t.points for t in tests]
+def _law(fit, parameter_set, mu) -> dict:
+    """The contact law of one parameter set (the fitted k1, k2, phi_f; the set's f0, kc)."""
+    return {"k1": fit.k1, "k2": fit.k2, "kc": parameter_set.kc, "f0": parameter_set.f0,
+            "phi_f": fit.phi_f, "mu": mu, "restitution": 0.5}
 
 
 def main(argv=None):
     options = _arguments(argv)
     mode = by_mode(options, MODES["default"], MODES["quick"])
-    particles = options.particles or mode.particles
     start = time.perf_counter()
     data, source, fit, data_warnings = _fit(options)     # user errors end here, nothing written
     force = typical_contact_force(SIGMA_PRE, DIAMETER, DIAMETER)
     sets = parameter_sets(fit, force, conjugate=mode.conjugate)
 
+    check = dataclasses.replace(mode.check, seed=options.seed, sigma_pre=SIGMA_PRE,
+                                particles=options.particles or mode.check.particles)
+    laws = [_law(fit, s, options.mu) for s in sets]
     runner = Runner.from_options(options, store=options.out / "runs", progress="DEM runs")
     with runner:
         out = output_folder(options.out, OWNED)
@@ -342,33 +365,28 @@ def main(argv=None):
         report.contact_law_figure(fit, sets[:3], force, out / "contact_law.png")
         print(f"AFM fit: f0 = {fit.f0:.4g} N, kc = {fit.kc:.4g} N/m; {len(sets)} parameter sets",
               flush=True)
-        pres, points = _dem_runs(options, mode, particles, fit, sets, runner)
-        check = dataclasses.replace(mode.check, seed=options.seed, sigma_pre=SIGMA_PRE)
-        law = {"k1": fit.k1, "k2": fit.k2, "kc": sets[0].kc, "f0": sets[0].f0,
-               "phi_f": fit.phi_f, "mu": options.mu, "restitution": 0.5}
-        prediction_runs, boxes = check_runs(runner, law, check)
+        # every set's replicated test in one map, then the central law's boxes
+        tests = periodic_runs(runner, laws, check)
+        prediction_runs, boxes = check_runs(runner, laws[0], check, runs=tests[0])
     dem_seconds = time.perf_counter() - start
 
-    chains = []
-    for s, pre, chain_points in zip(sets, pres, points):
-        chain = {"set": s.to_dict(), "preshear": pre, "points": chain_points}
-        chain["locus"], chain["error"] = _locus(chain)
-        chains.append(chain)
+    chains = [_chain(s, runs, preparation_specs(law, check), check)
+              for s, runs, law in zip(sets, tests, laws)]
     band = _band(chains, SIGMA_PRE)
     field_error = None
-    if _ok(chains[0]["preshear"]):
-        _fields(chains[0], out)
+    if tests[0].good:
+        _fields(tests[0], out)
     else:
-        field_error = "the central preshear failed"
+        field_error = "no packing of the central set reached a critical state"
     continuum = evaluate_check(prediction_runs, boxes, check, out)
     failures = _failures(chains, continuum, field_error)
 
-    report.shear_curves_figure(chains, out / "shear_curves.png")
+    report.shear_curves_figure(chains, tests, out / "shear_curves.png")
     report.yield_locus_figure(chains, band, SIGMA_PRE, out / "yield_locus.png")
-    _write_hdf5(out / "pipeline.h5", data, fit, chains)
+    _write_hdf5(out / "pipeline.h5", data, fit, chains, tests)
     files = {"report.md": "this report", "report.html": "the same, self-contained",
              "results.json": "every number of the report",
-             "pipeline.h5": "AFM data and fit, shear records, points and loci per set",
+             "pipeline.h5": "AFM data and fit, preshear records, points and loci per set",
              "fields.vti": "coarse-grained fields (VTK image data)",
              "fields.h5": "the same fields (HDF5)", "cell_particles.vtu": "presheared packing",
              "cell_contacts.vtu": "its contact network",
@@ -395,14 +413,11 @@ def main(argv=None):
             "and highest (delta method, z = 1.96)"
             + ("; plus two conjugate sets of unchanged pull-off." if mode.conjugate else ".")),
             "sets": [s.to_dict() for s in sets]},
-        "chains": [{"set": c["set"], "locus": c["locus"], "error": c["error"],
-                    "points": c["points"],
-                    "preshear": ({k: c["preshear"][k] for k in
-                                  ("sigma_pre", "steady", "seconds", "dimensionless_groups")}
-                                 if _ok(c["preshear"]) else c["preshear"])}
-                   for c in chains],
+        "chains": chains,
         "band": {k: v for k, v in band.items() if k not in ("sigma", "low", "high")},
-        "continuum": continuum, "scaling": _scaling(pres), "particles": particles,
+        "continuum": continuum,
+        "scaling": next((runs.good[0]["scaling"] for runs in tests if runs.good), None),
+        "particles": check.particles, "protocol": check.to_dict(),
         "runs": {"computed": runner.computed, "reused": runner.reused},
         "dem_seconds": dem_seconds, "wall_seconds": time.perf_counter() - start,
         "files": files}
@@ -426,11 +441,6 @@ def main(argv=None):
                                                          for f in failures],
               "wall_seconds": results["wall_seconds"]})
     return plain(results)       # as written to results.json (an infinite ffc bound as "inf")
-
-
-def _scaling(pres):
-    """The scaling record of the first preshear that ran (all sets share the cell)."""
-    return next((pre["scaling"] for pre in pres if _ok(pre)), None)
 
 
 def console() -> int:

@@ -43,21 +43,25 @@ def contact_law_figure(fit, sets, force, path) -> None:
     plt.close(figure)
 
 
-def shear_curves_figure(chains, path) -> None:
-    """Preshear tau against shear strain of every chain, with the detected steady state."""
+def shear_curves_figure(chains, tests, path) -> None:
+    """Preshear tau against shear strain of every packing of every set (``tests``: their
+    :class:`studies.pipeline.runs.ReplicatedRuns`), with the strain at which each reached its
+    critical state."""
     figure, axis = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
-    for k, chain in enumerate(chains):
-        if "failed" in chain["preshear"]:
-            continue
-        record = chain["preshear"]["record"]
-        axis.plot(record["strain"], np.asarray(record["tau"]) / 1e3, color=f"C{k}", lw=0.9,
-                  label=chain["set"]["role"])
-        steady = chain["preshear"]["steady"]
-        axis.plot(steady["strain"], steady["tau"] / 1e3, "o", color=f"C{k}")
+    for k, (chain, runs) in enumerate(zip(chains, tests)):
+        for j, pre in enumerate(runs.good):
+            steady = pre["steady"]
+            strain, tau = np.asarray(steady["strain"]), np.asarray(steady["tau"]) / 1e3
+            axis.plot(strain, tau, color=f"C{k}", lw=0.7,
+                      label=chain["set"]["role"] if j == 0 else None)
+            at = pre["critical"]["strain"]
+            axis.plot(at, np.interp(at, strain, tau), "o", color=f"C{k}", ms=4)
     axis.set_xlabel("shear strain gamma")
     axis.set_ylabel("shear stress tau [kPa]")
-    axis.set_title("Preshear to steady state (dots: detected)", fontsize=10)
-    axis.legend(fontsize=8)
+    axis.set_title("Preshear of every packing to its critical state (dots: accepted)",
+                   fontsize=10)
+    if axis.get_legend_handles_labels()[0]:
+        axis.legend(fontsize=8)
     figure.savefig(path, dpi=120)
     plt.close(figure)
 
@@ -77,10 +81,9 @@ def yield_locus_figure(chains, band, sigma_pre, path) -> None:
                           label=f"envelope of the parameter sets' loci ({band['loci']} of "
                                 f"{band['of']})")
     for k, chain in enumerate(chains):      # the shear points of rejected loci, as open marks
-        if chain.get("locus") is None and "failed" not in chain["preshear"]:
-            done = [(p["sigma"], p["tau"]) for p in chain["points"] if "failed" not in p]
-            if done:
-                done = np.array(done) / 1e3
+        if chain.get("locus") is None and chain["test"].get("points"):
+            done = np.array([(p["sigma"], p["tau"]) for p in chain["test"]["points"]]) / 1e3
+            if done.size:
                 axis.plot(done[:, 0], done[:, 1], "o", mfc="none", color=f"C{k}", ms=5,
                           label=f"{chain['set']['role']}: points (no locus)")
     for k, chain in enumerate(chains):
@@ -174,15 +177,16 @@ def _adhesion_effect(band: dict) -> str:
         return f"Effect of the adhesion uncertainty: not tested ({effect['why']})."
     verdict = ("resolved: the adhesion uncertainty moves the locus by more than the DEM scatter"
                if effect["resolved"] else
-               "not resolved: at this cell size the DEM scatter of a locus exceeds what the "
+               "not resolved: with these packings the DEM scatter of a locus exceeds what the "
                "adhesion uncertainty changes, so the envelope below is DEM scatter, not an "
-               "adhesion band (larger cells or more seeds would resolve it: the scatter falls "
-               "about like one over the square root of the particle count)")
+               "adhesion band (larger cells or more packings would resolve it: the scatter "
+               "falls about like one over the square root of the particle count)")
     return (f"Effect of the adhesion uncertainty: the shear points of the high set lie "
             f"{effect['difference']:.0f} +- {effect['standard_error']:.0f} Pa above those of "
-            f"the low set at the same normal stresses (mean and standard error of "
-            f"{effect['pairs']} paired differences; paired t-test p = {effect['p_value']:.2g}): "
-            f"**{verdict}**.")
+            f"the low set at the same normal stresses (mean and standard error over "
+            f"{effect['pairs']} packings of each packing's mean difference; the same seed is "
+            f"the same initial packing in every set; paired t-test p = "
+            f"{effect['p_value']:.2g}): **{verdict}**.")
 
 
 def _envelope(band: dict) -> str:
@@ -264,17 +268,27 @@ def markdown(results: dict, figures: dict, folder: Path) -> str:
                  f"shear stresses by up to {band['conjugate_deviation']:.0f} Pa on average: the "
                  f"DEM noise seen directly.")
     lines += ["", _adhesion_effect(band) + conjugate + " " + _envelope(band), "",
-              "## 3. DEM runs", "", "| set | sigma_pre [Pa] | tau_pre [Pa] | steady at strain | I "
-              "| kappa_s | Bond number | wall time [s] |", "|---|---|---|---|---|---|---|---|"]
+              "## 3. DEM runs", "",
+              "Per set a replicated shear test on the periodic cell (docs/physics.md section 8): "
+              "packings presheared to a critical state, the shear points and a control at "
+              "sigma_pre from snapshots of it; intervals 95 % over the packings.", "",
+              "| set | packings | sigma_pre [Pa] | tau_pre [Pa] | control tau [Pa] | critical "
+              "at strain | I | kappa_s | Bond number | worker time [s] | flags |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for chain in results["chains"]:
-        p = chain["preshear"]
-        if "failed" in p:
-            lines.append(f"| {chain['set']['role']} | failed: {p['failed']} | | | | | | |")
+        t = chain["test"]
+        packings = f"{t['preparations']} of {t['preparations'] + len(t['failed_preparations'])}"
+        if "tau_pre" not in t:
+            lines.append(f"| {chain['set']['role']} | {packings} | failed: {t['failed']} "
+                         f"| | | | | | | | |")
             continue
-        g = p["dimensionless_groups"]
-        lines.append(f"| {chain['set']['role']} | {p['sigma_pre']:.0f} | {p['steady']['tau']:.0f} "
-                     f"| {p['steady']['strain']:.2f} | {g['inertial_number']:.2g} | "
-                     f"{g['stiffness_number']:.3g} | {g['bond_number']:.3g} | {p['seconds']:.1f} |")
+        g = t["dimensionless_groups"]
+        lines.append(f"| {chain['set']['role']} | {packings} | {t['sigma_pre']:.0f} | "
+                     f"{t['tau_pre']:.0f} {_value(t['tau_pre_ci'], 4)} | "
+                     f"{t['control']['tau']:.0f} {_value(t['control']['tau_ci'], 4)} | "
+                     f"{_value(t['steady_strains'], 2)} | {g['inertial_number']:.2g} | "
+                     f"{g['stiffness_number']:.3g} | {g['bond_number']:.3g} | "
+                     f"{t['wall_seconds']:.0f} | {'; '.join(t['flags']) or 'none'} |")
     scaling = results["scaling"]
     if scaling is not None:
         lines += ["", f"Scaling (docs/dem.md, micro.scenes.scaling): stiffness scaled by "

@@ -82,9 +82,13 @@ def test_quick_pipeline_finishes_with_a_complete_report(seeds, seed):
     assert page.count("Missing figure") == len(missing)
     for chain in results["chains"]:       # every missing locus is a reported failure, with why
         if chain["locus"] is None:
-            assert any(f["stage"] in ("yield locus", "DEM preshear") and f["what"] ==
+            assert any(f["stage"] in ("yield locus", "DEM replicated test") and f["what"] ==
                        chain["set"]["role"] for f in results["failures"])
             assert chain["error"] in text
+        for seed in chain["failed_seeds"]:      # and so is every packing that failed
+            assert any(f["stage"] == "DEM preshear" and f["what"] ==
+                       f"{chain['set']['role']}, packing seed {seed}"
+                       for f in results["failures"])
     continuum = results["continuum"]
     if not continuum["predictions"]:
         assert "predictions.png" in missing and continuum["why_not"] in text
@@ -107,25 +111,32 @@ def test_quick_pipeline_numbers_are_physical(seeds, seed):
     low, high = (results["chains"][k]["set"]["pull_off"] for k in (1, 2))
     assert low < results["chains"][0]["set"]["pull_off"] < high
     for chain in results["chains"]:
-        pre, locus = chain["preshear"], chain["locus"]
-        if "failed" in pre:
+        test, locus = chain["test"], chain["locus"]
+        if "tau_pre" not in test:
             continue
-        assert pre["sigma_pre"] == pytest.approx(3e3, rel=0.1)          # servo holds sigma_pre
-        assert 0.1 < pre["steady"]["tau"] / pre["sigma_pre"] < 1.5
-        groups = pre["dimensionless_groups"]
+        assert test["sigma_pre"] == pytest.approx(3e3, rel=0.1)          # servo holds sigma_pre
+        assert 0.1 < test["tau_pre"] / test["sigma_pre"] < 1.5
+        assert test["preparations"] == len(chain["seeds"])
+        assert all(len(taus) == len(chain["seeds"]) for taus in chain["packing_tau"])
+        for point, taus in zip(test["points"], chain["packing_tau"]):  # one snapshot each
+            assert point["tau"] == pytest.approx(np.mean(taus), rel=1e-9)
+        groups = test["dimensionless_groups"]
         assert groups["inertial_number"] == pytest.approx(1e-2, rel=0.1)
         assert groups["stiffness_number"] == pytest.approx(1e3, rel=0.1)
         assert 0.5 < groups["bond_number"] < 5
         if locus is not None:
             assert 0 < locus["phi_lin"] < 90 and locus["cohesion"] >= 0
             assert all(math.isfinite(locus[k]) for k in ("sigma_c", "sigma_1"))
-            assert locus["sigma_1"] > pre["sigma_pre"]
+            assert locus["sigma_1"] > test["sigma_pre"]
     effect = results["band"]["adhesion_effect"]
-    if "why" not in effect:
-        tau = {c["set"]["role"]: {p["target_sigma"]: p["tau"] for p in c["points"]
-                                  if "failed" not in p} for c in results["chains"]}
-        common = sorted(set(tau["high"]) & set(tau["low"]))
-        pairs = np.array([tau["high"][s] - tau["low"][s] for s in common])
+    if "why" not in effect:         # one pair per packing seed in both sets (common seeds)
+        chain = {c["set"]["role"]: c for c in results["chains"]}
+        high, low = chain["high"], chain["low"]
+        common = sorted(set(high["seeds"]) & set(low["seeds"]))
+        pairs = np.array([np.mean([h[high["seeds"].index(s)] - w[low["seeds"].index(s)]
+                                   for h, w in zip(high["packing_tau"], low["packing_tau"])])
+                          for s in common])
+        assert effect["pairs"] == pairs.size
         assert effect["difference"] == pytest.approx(pairs.mean(), rel=1e-12)
         t = effect["difference"] / effect["standard_error"]
         from scipy import stats
@@ -158,16 +169,21 @@ def test_every_output_file_opens(seeds):
         assert handle["afm/data/pull_off"].size > 10
         for chain in results["chains"]:
             group = handle[f"chains/{chain['set']['role']}"]
-            if "failed" not in chain["preshear"]:
-                done_points = [p for p in chain["points"] if "failed" not in p]
-                assert group["shear_points"].shape == (len(done_points), 2)
+            assert len(group.get("preshear", {})) == len(chain["seeds"])
+            if chain["packing_tau"]:
+                points = len(chain["test"]["points"])
+                assert group["shear_points"].shape == (points, 2)
+                assert group["shear_point_values"].shape == (points, len(chain["seeds"]), 1)
     stored = {kind: len(list((out / "runs").glob(f"{kind}-*.h5")))
               for kind in ("preshear", "point", "critical_preshear", "curve", "biaxial")}
-    assert stored["preshear"] + stored["point"] == 3 + sum(len(c["points"])
-                                                          for c in results["chains"])
-    # the continuum prediction's runs: three packings, their curves, the boxes
-    assert stored["critical_preshear"] == 3
-    assert stored["biaxial"] in (0, 9) and stored["curve"] % 5 == 0
+    assert stored["preshear"] == stored["point"] == 0
+    # three packings per set (the central set's are the continuum prediction's); per packing
+    # that reached a critical state four shear points, the control and the continued preshear;
+    # the boxes
+    assert stored["critical_preshear"] == 9
+    good = sum(len(c["seeds"]) for c in results["chains"])
+    assert stored["curve"] == 6 * good
+    assert stored["biaxial"] in (0, 9)
     for name in results["files"]:
         if name.endswith((".vti", ".vtu")):
             assert pyvista.read(out / name).n_points > 0, name
@@ -181,7 +197,7 @@ def _without_timings(results):
     for key in ("wall_seconds", "dem_seconds", "runs"):
         out.pop(key)
     for chain in out["chains"]:
-        chain["preshear"].pop("seconds", None)
+        chain["test"].pop("wall_seconds", None)
     return out
 
 
@@ -189,8 +205,8 @@ def test_resume_reuses_finished_runs_and_gives_the_same_report(seeds):
     out, done, first = seeds[3]
     assert done.returncode == 0, done.stderr[-3000:]
     runs = sorted((out / "runs").glob("*.h5"))
-    points = sorted((out / "runs").glob("point-*.h5"))
-    removed = points[:4]            # an interrupted run: these shear points never finished
+    curves = sorted((out / "runs").glob("curve-*.h5"))
+    removed = curves[:4]            # an interrupted run: these shear curves never finished
     for path in removed:
         path.unlink()
     again = main(["--quick", "--out", str(out), "--seed", "3"])
