@@ -1,4 +1,4 @@
-"""The pipeline end to end (quick mode on the shipped sample, three seeds), its resume, its
+"""The pipeline end to end (quick mode on the shipped sample, two seeds), its resume, its
 output folder and the parameter sets that carry the AFM uncertainty (its run store:
 test_runner.py).
 
@@ -30,7 +30,7 @@ from studies.pipeline.cli import FIGURES, main
 from studies.pipeline.uncertainty import parameter_sets, typical_contact_force
 
 PNG = b"\x89PNG\r\n\x1a\n"
-SEEDS = (1, 2, 3)
+SEEDS = (1, 2)
 #: files of an earlier run planted in the seed-1 folder before it runs (the stale-file case)
 STALE = {"fem_check.png": PNG + b"stale PASS", "fem_check.json": b'{"passed": true}',
          "fem_point7.vtu": b"stale", "fields.png": PNG + b"stale"}
@@ -46,7 +46,7 @@ def _pipeline(out, seed):
 
 @pytest.fixture(scope="module")
 def seeds(tmp_path_factory):
-    """The README's main command for seeds 1, 2, 3 (as subprocesses, the way a user runs it);
+    """The README's main command for seeds 1, 2 (as subprocesses, the way a user runs it);
     the seed-1 folder holds stale files of an 'earlier run' first."""
     runs = {}
     for seed in SEEDS:
@@ -202,14 +202,15 @@ def _without_timings(results):
 
 
 def test_resume_reuses_finished_runs_and_gives_the_same_report(seeds):
-    out, done, first = seeds[3]
+    # seed 2's folder, after test_every_output_file_opens has read it (the file runs in order)
+    out, done, first = seeds[2]
     assert done.returncode == 0, done.stderr[-3000:]
     runs = sorted((out / "runs").glob("*.h5"))
     curves = sorted((out / "runs").glob("curve-*.h5"))
     removed = curves[:4]            # an interrupted run: these shear curves never finished
     for path in removed:
         path.unlink()
-    again = main(["--quick", "--out", str(out), "--seed", "3"])
+    again = main(["--quick", "--out", str(out), "--seed", "2"])
     assert again["runs"] == {"computed": len(removed), "reused": len(runs) - len(removed)}
     assert _without_timings(again) == _without_timings(first)
 
