@@ -17,8 +17,9 @@ The kick-drift-kick form conserves linear and angular momentum exactly (up to ro
 pair forces that obey action = reaction with torques taken about a common contact point, and
 it is symplectic for conservative forces (bounded energy error, no drift).
 
-These functions are inlined into the step kernel (:mod:`micro.dem.kernels`); they work on
-index ranges so that the parallel kernel can give each thread its own range.
+These functions are called by the step kernel (:mod:`micro.dem.kernels`), compiled once per
+signature; they work on index ranges so that the parallel kernel can give each thread its own
+range (one call per range, so a call costs nothing measurable).
 """
 
 from __future__ import annotations
@@ -27,10 +28,10 @@ import math
 
 import numba
 
-inline = numba.njit(inline="always")
+range_kernel = numba.njit(nogil=True)
 
 
-@inline
+@range_kernel
 def kick_range(lo, hi, half_dt, velocity, force, inv_mass, mobility, gravity, omega, torque,
                inv_inertia):
     """Half kick of particles lo..hi-1: v += dt/2 mu (F/m + g), omega += dt/2 mu T / I with
@@ -50,7 +51,7 @@ def kick_range(lo, hi, half_dt, velocity, force, inv_mass, mobility, gravity, om
             omega[i, 0] += half_dt * mobility[i] * torque[i, 0] * inv_inertia[i]
 
 
-@inline
+@range_kernel
 def drift_range(lo, hi, dt, position, velocity, displacement, omega, angle, radius,
                 explode_fraction):
     """Drift x += dt v (and theta += dt omega) for lo..hi-1; accumulate the displacement since
@@ -78,7 +79,7 @@ def drift_range(lo, hi, dt, position, velocity, displacement, omega, angle, radi
     return max_disp2, bad
 
 
-@inline
+@range_kernel
 def wrap_range(lo, hi, position, velocity, mobility, box):
     """Put particles back into the periodic box; crossing the Lees-Edwards boundary upwards
     shifts x by -offset and v_x by -mu le_velocity (and the reverse downwards): a group member
@@ -101,7 +102,7 @@ def wrap_range(lo, hi, position, velocity, mobility, box):
                 position[i, 0] = x - lx * math.floor((x - lox) / lx)
 
 
-@inline
+@range_kernel
 def kick_kick_drift_range(lo, hi, half_dt, dt, position, velocity, force, inv_mass, mobility,
                           gravity, omega, torque, inv_inertia, angle, displacement, radius,
                           explode_fraction, box):

@@ -20,6 +20,15 @@ each thread accumulates into its own force/torque buffer (race-free; determinist
 thread count), then the buffers are summed per particle; particle loops are split likewise.
 Wall contacts (few) are done serially.
 
+Compilation units (docs/dem.md, "Compile time"): the per-contact physics (the contact law,
+energies, records) is inlined into :func:`pair_forces` and :func:`wall_forces`, which loop over a
+range of contacts; those two, the integration ranges (:mod:`micro.dem.d2.integrate`) and the
+per-step servo helpers are separate jitted functions called by the step kernel, compiled once per
+signature and linked into every variant (inlining them copied the pair loop into each branch and
+each variant: a variant compiled 2.5x and the parallel one 3x slower, at the same speed). The
+normal model id reaches :func:`pair_forces` and :func:`wall_forces` as a literal
+(``numba.literally``), so each compiled copy holds one normal law's code only.
+
 Array conventions: position, velocity, force (n, 2); mobility (n,) (1 free, 0 a frozen or driven
 group member: no acceleration, no affine height move, infinite mass in the contact dashpots);
 omega, torque, angle (n, 1) [rad/s, N m, rad]; pair_i, pair_j (P,) sorted by key i n + j;
@@ -54,7 +63,7 @@ from micro.dem.d2.pair_law import contact_law
 from micro.dem.layout import BoxEntry, HeightServo, Law, Scalar, ServoColumn
 from micro.jit import LAW_MODULES, law_source_version
 
-#: modules inlined into the step kernel: an edit of any of them must give a new cache entry
+#: modules compiled into the step kernel: an edit of any of them must give a new cache entry
 KERNEL_MODULES = LAW_MODULES + ("micro.dem.d2.neighbours", "micro.dem.d2.integrate",
                                 "micro.dem.d2.pair_law", "micro.dem.layout")
 
@@ -107,7 +116,7 @@ def record_contact(record, row, f_n, ftx, fty, branch, delta, f_hys, frx, fry):
     record[row, 7] = fry
 
 
-@inline
+@numba.njit(nogil=True)
 def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_i, pair_j, dmax,
                 xi, xir, law, ptype, ntypes, box, dt, force, torque, obs, record, observe,
                 normal, source_version):
@@ -121,6 +130,7 @@ def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_
     group member: a body of infinite mass), i.e. m_i m_j / (m_i + m_j) for two free particles
     (bit-identical: 1.0 * m is m) and the free partner's mass against a group member (as
     against a wall); the lists hold no pair of two group members."""
+    numba.literally(normal)
     plastic = dmax is not None
     friction = xi is not None
     rolling = xir is not None
@@ -214,7 +224,7 @@ def pair_forces(p0, p1, position, velocity, radius, mass, mobility, omega, pair_
                 record_contact(record, p, f_n, ftx, fty, branch, delta, f_hys, frx, fry)
 
 
-@inline
+@numba.njit(nogil=True)
 def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, wxi, wxir,
                 wall_normal, wall_offset, wall_velocity, wall_servo, wall_law, ptype, ntypes, dt,
                 force, torque, wall_force, wall_obs, obs, wrecord, observe, normal,
@@ -227,6 +237,7 @@ def wall_forces(position, velocity, radius, mass, omega, wall_w, wall_i, wdmax, 
     A finite wall (wall_servo[w, 4] != 0) touches particle i only while
     s_lo <= t . x_i <= s_hi, t = (-n_y, n_x), with the current extent [s_lo, s_hi] =
     wall_servo[w, 5:7]; outside it the contact is treated as separated (history cleared)."""
+    numba.literally(normal)
     plastic = wdmax is not None
     friction = wxi is not None
     rolling = wxir is not None
@@ -332,7 +343,7 @@ def integrates(trial, limit, error):
     return -limit < trial < limit or trial * error < 0.0
 
 
-@inline
+@numba.njit(nogil=True)
 def servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, dt):
     """Stress-controlled walls: v_n = alpha (F* - F + I) / (k_wall dt) = (F* - F + I) / (k_wall
     tau), |v_n| <= max_speed, with k_wall the summed branch stiffness of the wall's contacts and
@@ -372,7 +383,7 @@ def servo_update(wall_normal, wall_offset, wall_velocity, wall_servo, wall_obs, 
         wall_velocity[w, 1] += (v - vn) * ny
 
 
-@inline
+@numba.njit(nogil=True)
 def floating_update(wall_normal, wall_velocity, wall_servo, wall_force, wall_obs, wall_law,
                     ntypes, dt):
     """Floating wall groups (:class:`micro.dem.scene.FloatingWalls`), after the wall forces:
@@ -438,7 +449,7 @@ def control_step(height_servo, step):
         step % np.int64(height_servo[HeightServo.INTERVAL]) == 0
 
 
-@inline
+@numba.njit(nogil=True)
 def height_control(height_servo, position, mobility, displacement, obs, box, scalars, n):
     """One affine height correction of the stress-controlled Lees-Edwards cell, after the
     step whose contact sums are in ``obs`` (docs/dem.md; :class:`micro.dem.scene.LeesEdwards`)::
@@ -488,7 +499,7 @@ def height_control(height_servo, position, mobility, displacement, obs, box, sca
     box[BoxEntry.LE_VELOCITY] = height_servo[HeightServo.SHEAR_RATE] * box[BoxEntry.L_Y]
 
 
-@inline
+@numba.njit(nogil=True)
 def _after_drift(tmax, tbad, nt, n_walls, wall_velocity, wall_normal, wall_offset, wall_disp,
                  wall_servo, box, scalars, dt, skin):
     """Serial part after a drift: explosion check, wall and Lees-Edwards motion, clock, and the
@@ -743,7 +754,7 @@ def step_kernel(slots: Slots, parallel: bool = False):
     The normal law's model id is frozen into the closure and the history, tangential and rolling
     slots are None patterns of the state arrays (one compiled variant per composition); adhesion
     and damping act through their parameters. The frozen version hashes the contact laws and the
-    inlined DEM helper modules (:data:`KERNEL_MODULES`), so a stale cached kernel is never
+    DEM helper modules compiled into it (:data:`KERNEL_MODULES`), so a stale cached kernel is never
     reused after an edit."""
     return _step_kernel(slots.normal, bool(parallel))
 
