@@ -6,27 +6,30 @@ last, and one worker ends minutes before the other. Starting with the longest (l
 processing time first) lets both workers end together. Within a file the order is unchanged,
 and files not listed keep their order after the listed ones.
 
-Order from ``python -m pytest --durations=60`` (warm numba cache, 2 workers, 17 Dec 2026),
-seconds per file: 133, 96, 67, 37, 23, 21, 19, 18, 16, 15, 14, 14, 13, 11, 10, 9.
+Order from a ``--junitxml`` report of ``python -m pytest`` (cold numba cache, 2 workers,
+18 Dec 2026), seconds per file: 180, 167, about 115 (the pipeline file on one seed), 103, 82, 79,
+76, 67, 58, 54, 39, 36, 27, 25, 25, 19, 19, 19.
 """
 
 LONGEST_FIRST = (
     "micro/scenes/test_shear_tests_physics.py",
-    "studies/test_pipeline.py",
     "studies/test_shear_studies.py",
-    "studies/test_accuracy_cost.py",
-    "homogenize/test_yield_locus.py",
-    "studies/test_calibration.py",
-    "studies/test_cli_errors.py",
-    "macro/test_macro_hard_cases.py",
-    "micro/scenes/test_preparation.py",
-    "studies/test_pipeline_inputs.py",
-    "micro/dem/test_height_servo_kernel.py",
-    "micro/test_afm.py",
+    "studies/test_pipeline.py",
+    "micro/dem/test_effects.py",
+    "micro/scenes/test_critical_state.py",
     "studies/test_cohesion_vs_adhesion_study.py",
-    "studies/test_yield_locus_study.py",
-    "micro/scenes/test_biaxial_walls.py",
+    "studies/test_cross_scale_study.py",
     "micro/scenes/test_jenike.py",
+    "studies/test_accuracy_cost.py",
+    "studies/test_yield_locus_study.py",
+    "studies/test_calibration.py",
+    "homogenize/test_yield_locus.py",
+    "macro/test_macro_shear_cell.py",
+    "micro/scenes/test_replicated_test.py",
+    "micro/scenes/test_preparation.py",
+    "test_docs_examples.py",
+    "macro/test_macro_hard_cases.py",
+    "micro/test_afm.py",
 )
 
 

@@ -1,6 +1,6 @@
-"""The pipeline end to end (quick mode on the shipped sample, two seeds), its resume, its
-output folder and the parameter sets that carry the AFM uncertainty (its run store:
-test_runner.py).
+"""The pipeline end to end (quick mode on the shipped sample, seed 2: the README's main command
+runs the default seed 1 before the tests), its resume, its output folder and the parameter sets
+that carry the AFM uncertainty (its run store: test_runner.py).
 
 A DEM run is chaotic: another CPU or build gives another trajectory, so whether a seed's central
 locus is accepted or its continuum prediction holds is a sample, not a property of the code. The seed
@@ -30,8 +30,8 @@ from studies.pipeline.cli import FIGURES, main
 from studies.pipeline.uncertainty import parameter_sets, typical_contact_force
 
 PNG = b"\x89PNG\r\n\x1a\n"
-SEEDS = (1, 2)
-#: files of an earlier run planted in the seed-1 folder before it runs (the stale-file case)
+SEEDS = (2,)
+#: files of an earlier run planted in the seed's folder before it runs (the stale-file case)
 STALE = {"fem_check.png": PNG + b"stale PASS", "fem_check.json": b'{"passed": true}',
          "fem_point7.vtu": b"stale", "fields.png": PNG + b"stale"}
 
@@ -46,14 +46,13 @@ def _pipeline(out, seed):
 
 @pytest.fixture(scope="module")
 def seeds(tmp_path_factory):
-    """The README's main command for seeds 1, 2 (as subprocesses, the way a user runs it);
-    the seed-1 folder holds stale files of an 'earlier run' first."""
+    """The README's main command for each of SEEDS (as subprocesses, the way a user runs it);
+    every folder holds stale files of an 'earlier run' first."""
     runs = {}
     for seed in SEEDS:
         out = tmp_path_factory.mktemp(f"pipeline_seed{seed}")
-        if seed == 1:
-            for name, data in STALE.items():
-                (out / name).write_bytes(data)
+        for name, data in STALE.items():
+            (out / name).write_bytes(data)
         done = _pipeline(out, seed)
         results = json.loads((out / "results.json").read_text()) if done.returncode == 0 else None
         runs[seed] = (out, done, results)
@@ -154,7 +153,7 @@ def test_quick_pipeline_numbers_are_physical(seeds, seed):
 
 
 def test_no_file_of_an_earlier_run_survives(seeds):
-    out, done, results = seeds[1]
+    out, done, results = seeds[SEEDS[0]]
     assert done.returncode == 0, done.stderr[-3000:]
     for name, data in STALE.items():
         assert not (out / name).exists() or (out / name).read_bytes() != data, name
@@ -163,7 +162,7 @@ def test_no_file_of_an_earlier_run_survives(seeds):
 
 
 def test_every_output_file_opens(seeds):
-    out, done, results = seeds[2]
+    out, done, results = seeds[SEEDS[0]]
     assert done.returncode == 0, done.stderr[-3000:]
     with h5py.File(out / "pipeline.h5", "r") as handle:
         assert handle["afm/data/pull_off"].size > 10
@@ -202,15 +201,16 @@ def _without_timings(results):
 
 
 def test_resume_reuses_finished_runs_and_gives_the_same_report(seeds):
-    # seed 2's folder, after test_every_output_file_opens has read it (the file runs in order)
-    out, done, first = seeds[2]
+    # the seed's folder, after test_every_output_file_opens has read it (the file runs in order)
+    seed = SEEDS[0]
+    out, done, first = seeds[seed]
     assert done.returncode == 0, done.stderr[-3000:]
     runs = sorted((out / "runs").glob("*.h5"))
     curves = sorted((out / "runs").glob("curve-*.h5"))
     removed = curves[:4]            # an interrupted run: these shear curves never finished
     for path in removed:
         path.unlink()
-    again = main(["--quick", "--out", str(out), "--seed", "2"])
+    again = main(["--quick", "--out", str(out), "--seed", str(seed)])
     assert again["runs"] == {"computed": len(removed), "reused": len(runs) - len(removed)}
     assert _without_timings(again) == _without_timings(first)
 
