@@ -104,12 +104,14 @@ class Mode:
 #: 8): the curve steps, the failure window and tau_pre from the continued preshears
 PROTOCOL = protocol_settings("yield_locus")
 MODES = {
+    # 1,000-disc boxes: 400-disc boxes of the same specs read peaks 4-20 % higher and the
+    # prediction missed them at one confinement (docs/results.md section 1)
     "default": Mode("default", True, 2000,
-                    CheckSettings(particles=400, box_particles=400, preparations=4,
+                    CheckSettings(particles=400, box_particles=1000, preparations=4,
                                   snapshots=2, boxes=4, fem_ny=8, **PROTOCOL),
                     "Five parameter sets, each a replicated shear test of four 400-disc "
                     "packings (two snapshots each) at I = 1e-2; the continuum prediction on "
-                    "the central set's test and 400-disc boxes."),
+                    "the central set's test and 1,000-disc boxes."),
     "quick": Mode("quick", False, 500,
                   CheckSettings(particles=64, box_particles=64, preparations=3, snapshots=1,
                                 boxes=3, fem_ny=4, critical=QUICK_CRITICAL,
