@@ -6,8 +6,8 @@ biaxial boxes and Jenike cells it never saw (docs/cross_scale.md).
 
 ``python -m studies.cross_scale [--quick] [--law kc2e8] [--particles N] [--box-particles N]
 [--preparations P] [--snapshots K] [--boxes B] [--jenike-cells J] [--jenike-particles N]
-[--seed S] [--perturb-cohesion F] [--protocol {yield_locus,earlier}] [--fem-ny N]
-[--workers N] [--scheduler ADDRESS] [--fresh] --out DIR``
+[--seed S] [--max-strain E] [--perturb-cohesion F] [--protocol {yield_locus,earlier}]
+[--fem-ny N] [--workers N] [--scheduler ADDRESS] [--fresh] --out DIR``
 
 1. The replicated shear test of one Table 1 law on the periodic cell at sigma_pre = 3 kPa (the
    runs of :mod:`studies.yield_locus`, its protocol by default): the points, and the
@@ -43,12 +43,15 @@ from micro.cli import integer, real
 from micro.contact.presets import DEFAULT_F0, TABLE1
 from studies.cross_scale.check import (CheckSettings, dem_runs, evaluate_check, jenike_runs,
                                        summary_lines)
-from studies.pipeline.runs import QUICK_CRITICAL
+from studies.pipeline.runs import QUICK_CRITICAL, REPLICATED_SETTINGS
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
 from studies.yield_locus import LAWS, PROTOCOL, SIGMA_PRE
 
 BOX_INERTIAL = 1e-3
+#: the default mode's most preshear strain: at the shared default of 4, two of four 2,000-disc
+#: packings of kc = 2e8 were still drifting (docs/cross_scale.md section 5)
+MAX_STRAIN = 8.0
 #: the files a run writes into ``--out`` (deleted first; ``runs/`` is kept)
 OWNED = ("results.json", "predictions.png", "curves.png", "fem_biaxial_*.vtu", "jenike.png")
 
@@ -79,6 +82,10 @@ def options_of(argv):
     arguments.add_argument("--boxes", type=integer(2, 64), default=None,
                            help="biaxial boxes (seeds) per confining stress (default and quick 4)")
     arguments.add_argument("--seed", type=integer(0), default=1, help="the first seed")
+    arguments.add_argument("--max-strain", type=real(0.5, 50), default=None,
+                           help="most preshear strain for a periodic packing to reach a "
+                                f"critical state (default {MAX_STRAIN:g}; quick "
+                                f"{REPLICATED_SETTINGS['max_strain']:g})")
     arguments.add_argument("--perturb-cohesion", type=real(0, 100, low_open=True), default=1.0,
                            help="multiply the fitted cohesion by F (default 1: none)")
     arguments.add_argument("--platens", choices=("rough", "smooth"), default="rough",
@@ -135,6 +142,15 @@ def protocol_settings(name: str) -> dict:
             "references": PROTOCOL["tau_pre"] == "continuation"}
 
 
+def critical_settings(options) -> dict:
+    """The critical-state test's settings of ``options``: the quick mode's shorter test, the
+    default mode's :data:`MAX_STRAIN`, ``--max-strain`` over both."""
+    critical = dict(QUICK_CRITICAL) if options.quick else {"max_strain": MAX_STRAIN}
+    if options.max_strain is not None:
+        critical["max_strain"] = options.max_strain
+    return critical
+
+
 def main(argv=None):
     options = options_of(argv)
     start = time.perf_counter()
@@ -146,7 +162,7 @@ def main(argv=None):
         fem_ny=options.fem_ny or by_mode(options, 8, 4), box_inertial=options.box_inertial,
         platens=options.platens, box_fill=options.box_fill,
         box_consolidation=options.box_consolidation, seed=options.seed,
-        sigma_pre=SIGMA_PRE, critical=dict(QUICK_CRITICAL if options.quick else {}),
+        sigma_pre=SIGMA_PRE, critical=critical_settings(options),
         jenike_cells=by_mode(options, 4, 2) if options.jenike_cells is None
         else options.jenike_cells,
         jenike_particles=options.jenike_particles or by_mode(options, 1000, 120),
