@@ -6,8 +6,9 @@ biaxial boxes and Jenike cells it never saw (docs/cross_scale.md).
 
 ``python -m studies.cross_scale [--quick] [--law kc2e8] [--particles N] [--box-particles N]
 [--preparations P] [--snapshots K] [--boxes B] [--jenike-cells J] [--jenike-particles N]
-[--seed S] [--max-strain E] [--perturb-cohesion F] [--protocol {yield_locus,earlier}]
-[--fem-ny N] [--workers N] [--scheduler ADDRESS] [--fresh] --out DIR``
+[--jenike-preshear D] [--seed S] [--max-strain E] [--perturb-cohesion F]
+[--protocol {yield_locus,earlier}] [--fem-ny N] [--workers N] [--scheduler ADDRESS] [--fresh]
+--out DIR``
 
 1. The replicated shear test of one Table 1 law on the periodic cell at sigma_pre = 3 kPa (the
    runs of :mod:`studies.yield_locus`, its protocol by default): the points, and the
@@ -111,6 +112,9 @@ def options_of(argv):
                                 "else >= 2 (default 4; quick 2)")
     arguments.add_argument("--jenike-particles", type=integer(91, 20000), default=None,
                            help="discs of a Jenike cell, >= 91 (default 1000; quick 120)")
+    arguments.add_argument("--jenike-preshear", type=real(0, 200, low_open=True), default=None,
+                           help="ring travel of a Jenike cell's preshear at sigma_pre in mean "
+                                "diameters, in (0, 200] (default 15; quick 4)")
     arguments.add_argument("--protocol", choices=("yield_locus", "earlier"),
                            default="yield_locus",
                            help="the steps of the periodic test's curves: those of "
@@ -166,7 +170,7 @@ def main(argv=None):
         jenike_cells=by_mode(options, 4, 2) if options.jenike_cells is None
         else options.jenike_cells,
         jenike_particles=options.jenike_particles or by_mode(options, 1000, 120),
-        jenike_preshear_travel=by_mode(options, 15.0, 4.0),
+        jenike_preshear_travel=options.jenike_preshear or by_mode(options, 15.0, 4.0),
         **protocol_settings(options.protocol))
     law = {**TABLE1[LAWS[options.law]], "f0": DEFAULT_F0, "mu": 0.5, "restitution": 0.5}
     with Runner.from_options(options, store=options.out / "runs",

@@ -69,6 +69,8 @@ CASES = [
      ["argument --jenike-cells: 1 is not allowed", "0 or >= 2"]),
     ("studies.cross_scale", ["--jenike-particles", "50"],
      ["argument --jenike-particles: 50 is not allowed"]),
+    ("studies.cross_scale", ["--jenike-preshear", "0"],
+     ["argument --jenike-preshear: 0 is not allowed", "in (0, 200]"]),
     ("studies.cross_scale", ["--max-strain", "0.1"],
      ["argument --max-strain: 0.1 is not allowed", "in [0.5, 50]"]),
     # studies.cohesion_vs_adhesion
