@@ -201,3 +201,15 @@ def test_the_jenike_prediction_detects_half_as_much_cohesion_again():
     assert all(verdicts[1.0].values()), verdicts[1.0]
     assert not verdicts[1.5][(0.4, "shear stress at failure")]
     assert verdicts[1.5][(0.4, "lid rise rate")] and verdicts[1.5][(0.8, "lid rise rate")]
+
+
+@pytest.mark.parametrize("argv, expected", [
+    ([], {"max_strain": cli.MAX_STRAIN}),
+    (["--max-strain", "3"], {"max_strain": 3.0}),
+    (["--quick"], dict(cli.QUICK_CRITICAL)),
+    (["--quick", "--max-strain", "5"], {**cli.QUICK_CRITICAL, "max_strain": 5.0}),
+])
+def test_the_critical_state_settings_of_each_mode(tmp_path, argv, expected):
+    """The default mode preshears up to MAX_STRAIN, the quick mode runs its shorter test (the
+    shared 4 strain), and --max-strain overrides both."""
+    assert cli.critical_settings(cli.options_of([*argv, "--out", str(tmp_path)])) == expected
