@@ -2,8 +2,8 @@
 
 ``python -m studies.calibration [--quick] [--out DIR] [--workers N] [--scheduler ADDRESS]
 [--budget N] [--target-phi DEG] [--target-cohesion PA] [--kc N/M] [--mu-start MU]
-[--tolerance Z] [--seed S] [--fresh]`` (options, ranges and exit statuses: ``--help`` and
-``docs/cli.md``)
+[--tolerance Z] [--seed S] [--particles N] [--preparations P] [--kappa-s K] [--fresh]``
+(options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 
 The inverse of the micro -> macro chain (docs/results.md section 9): given a target yield locus at the
 consolidation stress sigma_pre = 3 kPa (default: the experimental TiO2 locus of the original
@@ -12,12 +12,13 @@ k2 = 2e8 N/m as in Table 1) and Coulomb friction that reproduce it, within a sta
 yield loci, and report how close they get.
 
 Physics, and what a yield locus can identify. The macroscopic cohesion follows the maximal
-microscopic attraction of a contact consolidated at the typical contact force F_N
-(``studies.cohesion_vs_adhesion``; tau_c = (96 +- 288) Pa + (2.0 +- 1.0) x 1e10 Pa/N |f_min|
-in 200-disc cells)::
+microscopic attraction of a contact consolidated at the contacts' consolidation force F_N
+(``studies.cohesion_vs_adhesion``)::
 
     |f_min| = (1 + kappa) f0 + kappa F_N,    kappa = kc (k2 - k1) / (k1 (k2 + kc)),
-    F_N = pi sigma_pre d L_z / (phi Z)                       (2D Love-Weber, inverted)
+
+with F_N the measured mean consolidation force of the presheared packings (the largest load
+each contact carried, :func:`studies.pipeline.runs.packing_measures`), reported per evaluation.
 
 and the friction angle mostly follows the Coulomb friction mu. A yield locus (c, phi_lin) at one
 sigma_pre therefore identifies |f_min| and mu, but **not kc and f0 separately**: every (f0, kc)
@@ -32,9 +33,11 @@ Search method (:func:`studies.calibration.search.search`, DEM-free and unit-test
 analytic response). Unknowns x = (f0, mu) within f0 in [0, 400] nN, mu in [0.05, 1.5];
 responses y = (cohesion, phi_lin).
 
-1. Start: f0 from the linear cohesion law, |f_min| = (tau_c* - 96 Pa) / 2.0e10 Pa/N with the
-   nominal F_N of the presheared 200-disc cells (phi = 0.77, Z = 3.25), and the Table 1
-   friction mu = 0.5 (``--mu-start``).
+1. Start: f0 from a linear cohesion law measured with the earlier single-record protocol on
+   200-disc cells, |f_min| = (tau_c* - 96 Pa) / 2.0e10 Pa/N, with the Love-Weber mean force
+   F_N = pi sigma_pre d L_z / (phi Z) of presheared cells (phi = 0.77, Z = 3.25), and the
+   Table 1 friction mu = 0.5 (``--mu-start``): a start and a prior, which the evaluations
+   replace.
 2. Surrogate: an affine model y = a + J x fitted to all evaluations so far by Bayesian linear
    regression, each evaluation weighted by its own DEM standard errors (those of the locus' t
    intervals), with a physics prior on J (dc/df0 = 2.0e10 (1 + kappa) Pa/N, dphi/dmu =
@@ -49,8 +52,8 @@ responses y = (cohesion, phi_lin).
    closest point on the boundary instead of a wild step.
 4. Stop: as soon as an evaluation's locus holds the target inside its own 95 % intervals of
    cohesion and phi_lin ("within the DEM scatter", distance <= ``--tolerance`` = 1), when the
-   step would land within 0.5 nN and 0.005 of an evaluated point (stalled: with one packing
-   seed the DEM is deterministic, so a repeat would return the same locus), or at the
+   step would land within 0.5 nN and 0.005 of an evaluated point (stalled: with the same
+   packing seeds the DEM is deterministic, so a repeat would return the same locus), or at the
    budget (``--budget``; default 8 loci, quick 4).
 
 Distance to the target in units of the DEM interval: for each of cohesion and phi_lin the miss
@@ -59,19 +62,24 @@ the distance is max(|z_c|, |z_phi|), so <= 1 means the target locus is inside bo
 intervals. The best evaluation is the one of smallest distance. Beware that a noisier locus has
 wider intervals and looks closer: the plain misses in Pa and deg are reported beside it.
 
-Each evaluation is one yield locus on the periodic shear cell as in ``studies.yield_locus``:
-default 200 discs, kappa_s = 1e3, I = 1e-3, one packing seed for all evaluations (common random
-numbers: the differences between evaluations are free of packing-to-packing scatter),
-preshear to steady state at sigma_pre, then the shear points at 0.2, 0.4, 0.6, 0.8 sigma_pre
-in parallel (the runs of :mod:`studies.pipeline.runs` through :class:`studies.runner.Runner`:
-``--workers``, ``--scheduler``), the locus by :func:`homogenize.yield_locus.evaluate` where it
-is a valid Mohr-Coulomb locus (c >= 0, phi_lin > 0); c, phi_lin and their t intervals come from
-the same least-squares line (which the search needs even where evaluate declines a locus).
-Every finished run (a failed one too, with its reason) is stored in ``OUT/runs`` (keyed by
-every input and the code hash; ``--fresh`` deletes them first), and the search is
-deterministic given the stored results, so a rerun resumes where it stopped and repeats the
-same path. ``--quick``: 100 discs at I = 1e-2,
-failure strain 0.2, budget 4 (under two minutes after compilation; a much noisier locus).
+Each evaluation is one yield locus by the replicated shear test of ``studies.yield_locus``
+(docs/physics.md section 8, its protocol :data:`studies.yield_locus.PROTOCOL`): P packings
+(default four of 400 discs, ``--particles``, ``--preparations``; seeds S, S + 1, ... for every
+evaluation: common random numbers, the differences between evaluations are free of
+packing-to-packing scatter) presheared at sigma_pre to a critical state (tau and height, up to
+8 strain), two snapshots of each, and from every snapshot the shear points at 0.2, 0.4, 0.6,
+0.8 sigma_pre, the control at sigma_pre and the continued preshear that reads tau_pre; I =
+1e-2, kappa_s = 1e3 (``--kappa-s``; the regime study reads the kc = 2e8 cohesion a third
+lower at 1e4, docs/results.md section 7). The runs go through :class:`studies.runner.Runner`
+(``--workers``, ``--scheduler``); the full locus is
+:func:`studies.pipeline.runs.evaluate_replicated` (hierarchical bootstrap intervals, flags)
+where it is a valid Mohr-Coulomb locus; the search reads c and phi_lin with intervals over the
+packings (:func:`studies.calibration.analysis.packing_line`: one line per packing, Student-t
+over the packings, any sign of c and phi). Every finished run (a failed one too, with its
+reason) is stored in ``OUT/runs`` (keyed by every input; ``--fresh`` deletes them first), and
+the search is deterministic given the stored results, so a rerun resumes where it stopped and
+repeats the same path. ``--quick``: three 64-disc packings of one snapshot with the shorter
+critical-state test, budget 4 (a chain check; its loci are far noisier).
 
 Reach. On a Jenike locus the preshear point ends the locus, so the target needs a steady
 preshear stress tau_pre >= tau_c* + sigma_pre tan(phi*) (4.55 kPa for the TiO2 target, i.e.
@@ -96,7 +104,7 @@ import numpy as np
 from homogenize.yield_locus import YieldLocus, save_json
 from micro.cli import integer, real
 from micro.validation import ParameterError
-from studies.calibration.analysis import full_locus, observation_of
+from studies.calibration.analysis import observation_of
 from studies.calibration.figures import plot
 from studies.calibration.physics import (K1, K2, KC_TABLE1, SIGMA_PRE, degenerate_line, kappa_of,
                                          prior_jacobian, start_point)
@@ -131,7 +139,18 @@ def _arguments(argv):
     arguments.add_argument("--tolerance", type=real(0, 100, low_open=True), default=1.0,
                            help="stop at this distance [DEM 95 %% intervals] (default: 1)")
     arguments.add_argument("--seed", type=integer(0), default=1,
-                           help="packing seed (all loci)")
+                           help="seed of the first packing of every locus (the others: seed + "
+                                "1, ...; the same packings for all loci)")
+    arguments.add_argument("--particles", type=integer(16, 20000), default=None,
+                           help="discs per periodic cell (default: "
+                                f"{MODES['default'].particles}; quick {MODES['quick'].particles})")
+    arguments.add_argument("--preparations", type=integer(1, 64), default=None,
+                           help="independent packings per locus (default: "
+                                f"{MODES['default'].preparations}; quick "
+                                f"{MODES['quick'].preparations})")
+    arguments.add_argument("--kappa-s", type=real(10, 1e7), default=None,
+                           help="stiffness number kappa_s [-] the stiffnesses are scaled to "
+                                f"(default and quick: {MODES['default'].kappa_s:g})")
     add_run_options(arguments, store=True)
     return arguments.parse_args(argv)
 
@@ -152,7 +171,9 @@ def main(argv=None):
         out = output_folder(options.out)
 
         def response(x):
-            spec = evaluation_spec(x[0], x[1], kc=kc, mode=mode, seed=options.seed)
+            spec = evaluation_spec(x[0], x[1], kc=kc, mode=mode, seed=options.seed,
+                                   particles=options.particles,
+                                   preparations=options.preparations, kappa_s=options.kappa_s)
             computed = runner.computed
             result = run_evaluation(spec, runner)
             observation, line = observation_of(x, result)
@@ -172,21 +193,18 @@ def main(argv=None):
                "wall_seconds": float(result["wall_seconds"]), "error": result.get("error", ""),
                "spec": spec}
         if observation.ok:
-            locus, why = full_locus(result)
             row.update({**record["line"], "z": misses(observation, target),
                         "distance": distance(observation, target),
-                        "f_min": result["f_min"], "contact_force": result["contact_force"],
-                        "kappa": result["kappa"], "area_fraction": result["area_fraction"],
-                        "coordination": result["coordination"],
-                        "preshear": result["preshear"], "steady_strain": result["steady_strain"],
+                        **{key: result[key] for key in (
+                            "f_min", "contact_force", "mean_normal_force", "kappa",
+                            "area_fraction", "coordination", "preshear", "tau_pre_interval",
+                            "steady_strain", "packings", "failed_preparations", "control",
+                            "flags", "locus", "locus_note", "scaling",
+                            "dimensionless_groups")},
                         "shear_points": np.column_stack([result["sigma"], result["tau"]]),
-                        "failure_kinds": result["kind"],
+                        "packing_tau": result["packing_tau"],
                         "points_over_preshear": float(np.max(result["tau"])
-                                                      / result["preshear"][1]),
-                        "preshear_seconds": result["preshear_seconds"],
-                        "points_seconds": result["points_seconds"],
-                        "locus": locus.to_dict() if locus else None, "locus_note": why,
-                        "scaling": result["scaling"]})
+                                                      / result["preshear"][1])})
         rows.append(row)
     if not any(r["ok"] for r in rows):
         raise ParameterError("evaluations", [r["error"] for r in rows],
@@ -207,8 +225,10 @@ def main(argv=None):
     payload = {
         "mode": mode.name, "target": {"cohesion": target[0], "phi": target[1],
                                       "sigma_pre": SIGMA_PRE},
-        "kc": kc, "k1": K1, "k2": K2, "kappa": kappa_of(kc), "particles": mode.particles,
-        "inertial": mode.inertial, "seed": options.seed, "budget": budget,
+        "kc": kc, "k1": K1, "k2": K2, "kappa": kappa_of(kc), **{key: records[0]["spec"][key] for key in (
+            "particles", "preparations", "snapshots", "inertial", "kappa_s", "protocol",
+            "critical")},
+        "seed": options.seed, "budget": budget,
         "tolerance": options.tolerance, "stop": outcome.stop, "at_bound": outcome.at_bound,
         "converged": outcome.stop == "converged", "start": {"f0": start_x[0], "mu": start_x[1]},
         "prior_jacobian": problem.prior_jacobian, "bounds": problem.bounds,

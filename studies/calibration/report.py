@@ -18,7 +18,9 @@ def markdown(payload) -> str:
              f"Target at sigma_pre = {SIGMA_PRE:g} Pa: cohesion {target['cohesion']:.0f} Pa, "
              f"phi_lin {target['phi']:.1f} deg. kc fixed at {payload['kc']:.3g} N/m "
              f"(kappa = {payload['kappa']:.3f}); calibrated f0 and mu. "
-             f"{payload['particles']} discs, I = {payload['inertial']:g}, seed "
+             f"Each locus a replicated shear test of {payload['preparations']} packings of "
+             f"{payload['particles']} discs ({payload['snapshots']} snapshots each), I = "
+             f"{payload['inertial']:g}, kappa_s = {payload['kappa_s']:g}, first seed "
              f"{payload['seed']}; budget {payload['budget']} loci; stop: {payload['stop']}.", "",
              "| # | f0 [nN] | mu | \\|f_min\\| [nN] | phi_lin [deg] | cohesion [Pa] | tau_pre [Pa] "
              "| z_c | z_phi | distance | wall [s] | how chosen |",
@@ -43,20 +45,24 @@ def markdown(payload) -> str:
               f"{_fmt_interval(best['phi_lin_interval'], '{:.1f}')} (95 %); misses "
               f"{best['cohesion'] - target['cohesion']:+.0f} Pa and "
               f"{best['phi_lin'] - target['phi']:+.1f} deg, distance {best['distance']:.2f} "
-              f"DEM intervals. |f_min| = {best['f_min'] * 1e9:.3g} nN at F_N = "
-              f"{best['contact_force'] * 1e9:.3g} nN.", "",
+              f"DEM intervals. |f_min| = {best['f_min'] * 1e9:.3g} nN at the measured "
+              f"consolidation force F_N = {best['contact_force'] * 1e9:.3g} nN. Its replicated "
+              f"test: control {best['control']['tau']:.0f} Pa "
+              f"{_fmt_interval(best['control']['tau_interval'])} against tau_pre "
+              f"{best['preshear'][1]:.0f} Pa {_fmt_interval(best['tau_pre_interval'])}; "
+              f"flags: {'; '.join(best['flags']) or 'none'}.", "",
               f"Reach: the target locus passes sigma_pre at tau = {reach['target_tau_at_pre']:.0f} "
               f"Pa (tau/sigma = {reach['target_ratio']:.2f}); the evaluations' steady preshear "
               f"tau_pre/sigma_pre ranged {reach['ratio_range'][0]:.2f}-"
               f"{reach['ratio_range'][1]:.2f}; the highest shear point over tau_pre ranged "
               f"{reach['points_over_preshear_range'][0]:.2f}-"
-              f"{reach['points_over_preshear_range'][1]:.2f} (above 1: the cell, held still "
-              f"at sigma_sh before it shears, peaks above its steady preshear stress).", "",
+              f"{reach['points_over_preshear_range'][1]:.2f} (above 1: a shear point above the "
+              f"preshear point, which a Jenike locus does not allow).", "",
               f"Resolution: the best locus' 95 % half-widths are "
               f"{(best['cohesion_interval'][1] - best['cohesion_interval'][0]) / 2:.0f} Pa and "
               f"{(best['phi_lin_interval'][1] - best['phi_lin_interval'][0]) / 2:.1f} deg "
-              f"(four shear points, two degrees of freedom): a match within them says no more "
-              f"than that.", "",
+              f"({'Student-t over its ' + str(best['packings']) + ' packings' if best['per_packing'] else 'one packing: four shear points, two degrees of freedom'}): "
+              f"a match within them says no more than that.", "",
               "Degeneracy: the same |f_min| (so, to first order, the same locus) follows from "
               "every (f0, kc) on the line f0 = (|f_min| - kappa F_N) / (1 + kappa):", "",
               "| kc [N/m] | kappa | f0 [nN] |", "|---|---|---|"]

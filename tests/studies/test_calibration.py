@@ -11,7 +11,7 @@ from scipy import stats
 
 from micro.contact import LudingParameters, pull_off_force
 from micro.validation import ParameterError
-from studies.calibration.analysis import line_locus
+from studies.calibration.analysis import line_locus, packing_line
 from studies.calibration.cli import main as calibration_main
 from studies.calibration.physics import (COHESION_INTERCEPT, COHESION_SLOPE, K1, K2,
                                          degenerate_line, f_min_of, prior_jacobian, start_point,
@@ -178,9 +178,54 @@ def test_line_locus_matches_the_yield_locus_evaluation():
     assert np.allclose(line["phi_lin_interval"], locus.phi_lin_interval)
 
 
+def test_packing_line_is_the_mean_of_the_packings_lines_with_t_intervals_over_them():
+    """Closed form: packings whose points lie exactly on their own lines give c and tan(phi)
+    as the means of those lines, the t_{P-1} intervals of their scatter, and the line through
+    the points' means."""
+    sigma = np.array([600.0, 1200.0, 1800.0, 2400.0])
+    intercepts, slopes = np.array([400.0, 520.0, 455.0]), np.array([0.33, 0.36, 0.35])
+    packing_tau = intercepts[:, None] + slopes[:, None] * sigma
+    line = packing_line(sigma, packing_tau)
+    t = stats.t.ppf(0.975, 2)
+    se_c = intercepts.std(ddof=1) / math.sqrt(3)
+    assert line["per_packing"] and line["cohesion"] == pytest.approx(intercepts.mean())
+    assert line["cohesion_interval"] == pytest.approx((intercepts.mean() - t * se_c,
+                                                       intercepts.mean() + t * se_c))
+    assert line["phi_lin"] == pytest.approx(math.degrees(math.atan(slopes.mean())))
+    assert math.tan(math.radians(line["phi_lin_interval"][1])) == pytest.approx(
+        slopes.mean() + t * slopes.std(ddof=1) / math.sqrt(3))
+    means = line_locus(sigma, packing_tau.mean(axis=0))
+    assert line["cohesion"] == pytest.approx(means["cohesion"])
+    assert line["phi_lin"] == pytest.approx(means["phi_lin"])
+    # one packing: the t intervals of its four points
+    assert packing_line(sigma, packing_tau[:1])["cohesion_interval"] == pytest.approx(
+        line_locus(sigma, packing_tau[0])["cohesion_interval"])
+
+
+def test_packing_line_covers_a_common_mode_error_that_the_points_scatter_hides():
+    """Synthetic replicated tests: four packings whose points share a packing offset (sd 60 Pa,
+    the common mode of one packing's state) besides their own noise (sd 30 Pa). The intervals
+    over the packings cover the true cohesion at their nominal 95 % (exact for this design;
+    4,000 tests, the binomial 99 % band 94.1-95.9 %; seeds 7, 8, 9 gave 94.6, 94.9, 95.6 %);
+    the t intervals of the four points' means, blind to the common mode, cover 84-86 %."""
+    rng = np.random.default_rng(7)
+    sigma = np.array([600.0, 1200.0, 1800.0, 2400.0])
+    truth_c, truth_b = 450.0, math.tan(math.radians(19.0))
+    hits = {"packings": 0, "points": 0}
+    for _ in range(4000):
+        tau = (truth_c + truth_b * sigma + rng.normal(0.0, 60.0, (4, 1))
+               + rng.normal(0.0, 30.0, (4, 4)))
+        for name, line in (("packings", packing_line(sigma, tau)),
+                           ("points", line_locus(sigma, tau.mean(axis=0)))):
+            lo, hi = line["cohesion_interval"]
+            hits[name] += lo <= truth_c <= hi
+    assert 0.941 <= hits["packings"] / 4000 <= 0.959
+    assert hits["points"] / 4000 < 0.90
+
+
 def test_quick_calibration_cli_writes_every_file_and_resumes(tmp_path, capsys):
-    # a tolerance below the quick locus' enormous intervals (about 2 kPa and 30 deg) keeps the
-    # search going for the whole budget of three loci
+    # a tolerance below the quick locus' enormous intervals keeps the search going for the
+    # whole budget of three loci
     argv = ["--quick", "--out", str(tmp_path), "--budget", "3", "--tolerance", "0.05",
             "--workers", "2"]
     payload = calibration_main(argv)
@@ -193,7 +238,13 @@ def test_quick_calibration_cli_writes_every_file_and_resumes(tmp_path, capsys):
         for key in ("f0", "mu", "f_min", "phi_lin", "cohesion", "distance", "wall_seconds"):
             assert math.isfinite(row[key]), key
         assert all(math.isfinite(v) for v in row["cohesion_interval"] + row["phi_lin_interval"])
-        assert row["spec"]["particles"] == 100 and row["kc"] == 8e8
+        assert row["spec"]["particles"] == 64 and row["kc"] == 8e8
+        assert row["spec"]["preparations"] == 3 and row["packings"] >= 1
+        # the replicated test: tau_pre, its control and the points with their intervals
+        lo, hi = row["control"]["tau_interval"]
+        assert lo <= row["control"]["tau"] <= hi and row["contact_force"] > 0
+        assert row["f_min"] == pytest.approx(
+            f_min_of(row["f0"], row["kc"], row["contact_force"]), rel=1e-12)
     distances = [row["distance"] for row in rows]
     assert saved["best"]["distance"] == min(distances) <= distances[0]
     assert saved["stop"] in ("converged", "budget", "stalled")
