@@ -39,6 +39,9 @@ Conventions: 2D discs of thickness L_z = mean diameter (3 um); a stress is a for
 (length x L_z). The original paper divides by "d_z" without stating it, so absolute stresses
 compare up to that convention: compare tau_c / sigma_pre and phi. Stiffnesses are scaled to
 kappa_s and the rate set by the inertial number (docs/physics.md section 7; both recorded).
+The default mode runs the regime the regime study chose (:mod:`studies.regime`,
+docs/results.md section 7): kappa_s = 1e4 (:data:`KAPPA_S`), I = 1e-2, N_c = 50, 2,000 discs,
+six packings (:data:`PREPARATIONS`) presheared up to 8 strain (:data:`MAX_STRAIN`).
 
 Writes ``results.json`` (per law: the keys of :func:`law_result`), ``yield_locus.png`` (loci
 with intervals and Mohr circles against the original's lines), ``shear_curves.png`` (the
@@ -78,6 +81,16 @@ EXPERIMENT = {"phi": 26.0, "cohesion": 3090.0}
 ORIGINAL_KC8E8 = {"phi": 20.0, "cohesion": 1130.0}
 SIGMA_PRE = 3e3
 FRACTIONS = (0.2, 0.4, 0.6, 0.8)
+#: the regime of the default mode, chosen by the regime study (docs/results.md section 7): the
+#: kc = 2e8 locus at kappa_s = 1e3 reads its cohesion 4.2 combined standard errors above the
+#: kappa_s = 1e4 value, which 3e4 reproduces; I = 1e-2, N_c = 50 and N = 2,000 hold against
+#: 3e-3, 20 and 4,000. ``--quick`` keeps kappa_s = 1e3 (a chain check, 2.5x cheaper)
+KAPPA_S = 1e4
+#: the default mode's preshear budget in strain: within 4, six of the twelve cohesive packings
+#: of the six-packing run were still drifting; all reached a critical state by 7.4
+MAX_STRAIN = 8.0
+#: the default mode's packings per law: three left the kc = 2e8 cohesion at -29 / +41 %
+PREPARATIONS = 6
 #: this study's protocol (module docstring): the control on eight stored kc = 2e8 critical
 #: states (2,000 discs, I = 1e-2) read tau / tau_pre(record) = 1.046 +- 0.015 on the continued
 #: preshear over 0.15-0.3, 1.050 +- 0.022 after an unload at 0.1 of the shear rate and a rest
@@ -304,7 +317,9 @@ def write_records(path, runs_by_law):
             group.attrs["scene"] = runs.good[0]["scene_json"]
 
 
-def main(argv=None):
+def options_of(argv=None):
+    """The parsed command line (``argv``; default ``sys.argv[1:]``), the failure window checked
+    against the failure strain."""
     arguments = parser("python -m studies.yield_locus", __doc__.splitlines()[0],
                        "results/yield_locus")
     arguments.add_argument("--laws", type=law_list, default=list(LAWS),
@@ -315,13 +330,14 @@ def main(argv=None):
                            default=None, help="inertial number I [-] of the shear (default "
                                               "and quick: 1e-2)")
     arguments.add_argument("--preparations", type=integer(1, 64), default=None,
-                           help="independent packings per law (default: 3; quick 2)")
+                           help=f"independent packings per law (default: {PREPARATIONS}; "
+                                "quick 2)")
     arguments.add_argument("--snapshots", type=integer(1, 32), default=None,
                            help="snapshots of each steady preshear, 0.2 strain apart "
                                 "(default: 4; quick 2)")
-    arguments.add_argument("--kappa-s", type=real(10, 1e7), default=1e3,
+    arguments.add_argument("--kappa-s", type=real(10, 1e7), default=None,
                            help="stiffness number kappa_s [-] the stiffnesses are scaled to "
-                                "(default: %(default)g)")
+                                f"(default: {KAPPA_S:g}; quick 1e3)")
     arguments.add_argument("--seed", type=integer(0), default=1,
                            help="seed of the first packing (the others: seed + 1, ...)")
     arguments.add_argument("--steps-per-contact", type=real(10, 500),
@@ -331,6 +347,7 @@ def main(argv=None):
                                 "step)")
     arguments.add_argument("--max-strain", type=real(0.5, 50), default=None,
                            help="most preshear strain to reach a critical state (default: "
+                                f"{MAX_STRAIN:g}; quick "
                                 f"{REPLICATED_SETTINGS['max_strain']:g})")
     arguments.add_argument("--failure-strain", type=real(0, 2, low_open=True),
                            default=PROTOCOL["failure_strain"],
@@ -356,25 +373,40 @@ def main(argv=None):
                                 "%(default)s)")
     add_run_options(arguments, store=True)
     options = arguments.parse_args(argv)
-    failure_strain = options.failure_strain
     window = options.failure_window
-    if not window[1] <= failure_strain:
+    if not window[1] <= options.failure_strain:
         arguments.error(f"argument --failure-window: {window[0]:g},{window[1]:g} is not "
-                        f"allowed: must end at or before the failure strain {failure_strain:g}")
+                        f"allowed: must end at or before the failure strain "
+                        f"{options.failure_strain:g}")
+    return options
+
+
+def mode_settings(options) -> tuple[dict, dict]:
+    """The packings' settings of ``options`` (:func:`preparation_specs`' keywords) and the
+    critical-state test's: each option's value, else its default-mode value (the regime of
+    :data:`KAPPA_S`, :data:`PREPARATIONS`, :data:`MAX_STRAIN`) or its quick-mode value."""
     settings = dict(
         particles=options.particles if options.particles is not None else
         by_mode(options, 2000, 100),
         inertial=options.inertial if options.inertial is not None else 1e-2,
         preparations=options.preparations if options.preparations is not None else
-        by_mode(options, 3, 2),
+        by_mode(options, PREPARATIONS, 2),
         snapshots=options.snapshots if options.snapshots is not None else by_mode(options, 4, 2),
-        kappa_s=options.kappa_s, seed=options.seed)
-    start = time.perf_counter()
-    critical = dict(QUICK_CRITICAL if options.quick else {})
+        kappa_s=options.kappa_s if options.kappa_s is not None else
+        by_mode(options, KAPPA_S, 1e3), seed=options.seed)
+    critical = dict(QUICK_CRITICAL) if options.quick else {"max_strain": MAX_STRAIN}
     if options.max_strain is not None:
         critical["max_strain"] = options.max_strain
     if options.steps_per_contact != DEFAULT_STEPS_PER_CONTACT:
         critical["steps_per_contact"] = options.steps_per_contact
+    return settings, critical
+
+
+def main(argv=None):
+    options = options_of(argv)
+    failure_strain, window = options.failure_strain, options.failure_window
+    settings, critical = mode_settings(options)
+    start = time.perf_counter()
     curve = {"failure_strain": failure_strain, "relax_contacts": options.rest,
              "unload_speed": options.unload_speed}
     references = options.tau_pre == "continuation"

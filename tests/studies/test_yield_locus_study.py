@@ -120,3 +120,24 @@ def test_laws_option_is_checked():
     assert yield_locus.law_list("kc8e8, hooke") == ["kc8e8", "hooke"]
     with pytest.raises(Exception, match="hooke, kc2e8, kc8e8"):
         yield_locus.law_list("hooke,kc9e9")
+
+
+@pytest.mark.parametrize("argv, expected, critical", [
+    ([], {"particles": 2000, "preparations": yield_locus.PREPARATIONS,
+          "kappa_s": yield_locus.KAPPA_S}, {"max_strain": yield_locus.MAX_STRAIN}),
+    (["--quick"], {"particles": 100, "preparations": 2, "kappa_s": 1e3},
+     dict(yield_locus.QUICK_CRITICAL)),
+    (["--kappa-s", "3e3", "--preparations", "3", "--max-strain", "4"],
+     {"particles": 2000, "preparations": 3, "kappa_s": 3e3}, {"max_strain": 4.0}),
+    (["--quick", "--kappa-s", "1e4", "--steps-per-contact", "20"],
+     {"particles": 100, "kappa_s": 1e4},
+     {**yield_locus.QUICK_CRITICAL, "steps_per_contact": 20.0}),
+])
+def test_the_settings_of_each_mode(tmp_path, argv, expected, critical):
+    """The default mode runs the regime chosen by the regime study (kappa_s = 1e4, six packings,
+    up to 8 strain of preshear), the quick mode its chain check (kappa_s = 1e3, two packings,
+    the shorter critical-state test), and every option overrides both."""
+    settings, got = yield_locus.mode_settings(
+        yield_locus.options_of([*argv, "--out", str(tmp_path)]))
+    assert {key: settings[key] for key in expected} == expected
+    assert settings["inertial"] == 1e-2 and got == critical
