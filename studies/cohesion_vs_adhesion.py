@@ -1,19 +1,21 @@
 """Study: macroscopic cohesion against the maximal microscopic attraction |f_min|.
 
 ``python -m studies.cohesion_vs_adhesion [--quick] [--particles N] [--preparations P]
-[--snapshots K] [--seed S] [--workers N] [--scheduler ADDRESS] [--fresh] --out DIR`` (options,
+[--snapshots K] [--max-strain E] [--seed S] [--workers N] [--scheduler ADDRESS] [--fresh]
+--out DIR`` (options,
 ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 
 The original study's key finding: the macroscopic cohesion tau_c follows the maximal
 microscopic attraction f_min. Here kc (0 ... 8e8 N/m at k1 = 1e8, k2 = 2e8 N/m) and f0
 (2 ... 20 nN) are varied; for each law one yield locus at sigma_pre = 3 kPa on the periodic
 shear cell by the replicated shear test with the protocol of ``studies.yield_locus``
-(:data:`studies.yield_locus.PROTOCOL`: P packings presheared to a critical state, K snapshots
-each, points at 0.2-0.8 sigma_pre and the control, each after an unload at 0.1 of the shear
+(:data:`studies.yield_locus.PROTOCOL`: P packings presheared to a critical state within
+8 strain, K snapshots each, points at 0.2-0.8 sigma_pre and the control, each after an unload at 0.1 of the shear
 rate and a rest of 10 t_c, sheared 0.3 and read over the window 0.15-0.3, tau_pre read by the
 same window on the continued preshears; every preparation and curve a stored run in
 ``OUT/runs``; the locus with the joint bootstrap over the
-packings, :func:`studies.pipeline.runs.evaluate_replicated`) gives tau_c (the locus'
+packings, :func:`studies.pipeline.runs.evaluate_replicated`; default three 2,000-disc
+packings of four snapshots, I = 1e-2, kappa_s = 1e3, :data:`KAPPA_S`) gives tau_c (the locus'
 cohesion) with its interval, and the fitted line tau_c = a + b |f_min| is reported with its
 interval (weighted least squares would need symmetric errors; the line is the ordinary fit, its
 interval from the scatter of the laws about it).
@@ -57,20 +59,24 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from homogenize.linear_fit import line_fit
-from micro.cli import integer, run
+from micro.cli import integer, real, run
 from micro.contact import LudingParameters, groups, pull_off_force
 from micro.dem.engine import Engine
 from micro.dem.scene import Scene
 from micro.dem.state import State
 from micro.dem.vtk import export
-from studies.pipeline.runs import (QUICK_CRITICAL, critical_preshear_spec, evaluate_replicated,
-                                   replicated_runs)
-from studies.yield_locus import protocol_arguments
+from studies.pipeline.runs import (QUICK_CRITICAL, REPLICATED_SETTINGS, critical_preshear_spec,
+                                   evaluate_replicated, replicated_runs)
 from studies.runner import (Runner, add_run_options, by_mode, headline, output_folder, parser,
                             write_json)
+from studies.yield_locus import MAX_STRAIN, protocol_arguments
 
 SIGMA_PRE = 3e3
 K1, K2 = 1e8, 2e8
+#: the stiffness number of every law's cells: the studies' 1e3, not the yield-locus default's
+#: 1e4 (at 1e4 the kc = 2e8 cohesion is a third lower, docs/results.md section 7; the eight
+#: laws at 1e4 cost 2.5 times as much)
+KAPPA_S = 1e3
 FRACTIONS = (0.2, 0.4, 0.6, 0.8)
 
 
@@ -86,8 +92,8 @@ def law_specs(kc, f0, *, particles, inertial, preparations, snapshots, seed, **c
     sigma_pre: Luding's law with k1, k2 and e = 0.5, Coulomb mu = 0.5 with k_t = 2/7 k1
     (:func:`studies.pipeline.runs.model_of`)."""
     return [critical_preshear_spec(k1=K1, k2=K2, kc=kc, f0=f0, mu=0.5, particles=particles,
-                                   seed=seed + k, inertial=inertial, sigma_pre=SIGMA_PRE,
-                                   snapshots=snapshots, **critical)
+                                   seed=seed + k, inertial=inertial, kappa_s=KAPPA_S,
+                                   sigma_pre=SIGMA_PRE, snapshots=snapshots, **critical)
             for k in range(preparations)]
 
 
@@ -123,9 +129,12 @@ def main(argv=None):
                            help="discs per periodic cell (default: 2000; quick 100)")
     arguments.add_argument("--preparations", type=integer(1, 64), default=None,
                            help="independent packings per law (default: 3; quick 2)")
-    arguments.add_argument("--snapshots", type=integer(1, 32), default=2,
+    arguments.add_argument("--snapshots", type=integer(1, 32), default=None,
                            help="snapshots of each steady preshear, 0.2 strain apart "
-                                "(default: %(default)s)")
+                                "(default: 4; quick 2)")
+    arguments.add_argument("--max-strain", type=real(0.5, 50), default=None,
+                           help="most preshear strain to reach a critical state (default: "
+                                f"{MAX_STRAIN:g}; quick {REPLICATED_SETTINGS['max_strain']:g})")
     arguments.add_argument("--seed", type=integer(0), default=1,
                            help="seed of the first packing of every law")
     add_run_options(arguments, store=True)
@@ -134,12 +143,16 @@ def main(argv=None):
         by_mode(options, 2000, 100)
     preparations = options.preparations if options.preparations is not None else \
         by_mode(options, 3, 2)
+    snapshots = options.snapshots if options.snapshots is not None else by_mode(options, 4, 2)
+    critical = dict(QUICK_CRITICAL) if options.quick else {"max_strain": MAX_STRAIN}
+    if options.max_strain is not None:
+        critical["max_strain"] = options.max_strain
     inertial = 1e-2
     start = time.perf_counter()
     chosen = laws(options.quick)
     loci = [law_specs(kc, f0, particles=particles, inertial=inertial,
-                      preparations=preparations, snapshots=options.snapshots,
-                      seed=options.seed, **(QUICK_CRITICAL if options.quick else {}))
+                      preparations=preparations, snapshots=snapshots,
+                      seed=options.seed, **critical)
             for kc, f0 in chosen]
     with Runner.from_options(options, store=options.out / "runs", progress="DEM runs") as runner:
         tests = replicated_runs(runner, loci, FRACTIONS, **protocol_arguments())
@@ -160,8 +173,8 @@ def main(argv=None):
         print(f"kc = {kc:.1e} N/m, f0 = {f0:.1e} N: |f_min| = {rows[-1]['f_min']:.3g} N, "
               f"tau_c = {locus.cohesion:.0f} Pa (Rumpf {rows[-1]['rumpf_cohesion']:.0f} Pa)")
     settings = {"particles": particles, "preparations": preparations,
-                "snapshots": options.snapshots, "inertial_number": inertial,
-                "sigma_pre": SIGMA_PRE}
+                "snapshots": snapshots, "inertial_number": inertial, "kappa_s": KAPPA_S,
+                "sigma_pre": SIGMA_PRE, "critical": {**REPLICATED_SETTINGS, **critical}}
     out = output_folder(options.out)   # the runs are in OUT/runs; the results only now
     if len(rows) < 3:
         relation = {"why": f"{len(rows)} of {len(chosen)} laws gave a locus; the line needs 3",

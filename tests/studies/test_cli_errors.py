@@ -81,6 +81,8 @@ CASES = [
     ("studies.cohesion_vs_adhesion", ["--seed", "-1"],
      ["argument --seed: -1 is not allowed", "an integer >= 0"]),
     ("studies.cohesion_vs_adhesion", ["--workers", "0"], ["argument --workers:", "[1, 256]"]),
+    ("studies.cohesion_vs_adhesion", ["--max-strain", "0.1"],
+     ["argument --max-strain: 0.1 is not allowed"]),
     # studies.contact_law (only --out and --quick)
     ("studies.contact_law", ["--particles", "10"], ["unrecognized arguments: --particles"]),
     # studies.effect_cost
