@@ -64,7 +64,7 @@ wider intervals and looks closer: the plain misses in Pa and deg are reported be
 
 Each evaluation is one yield locus by the replicated shear test of ``studies.yield_locus``
 (docs/physics.md section 8, its protocol :data:`studies.yield_locus.PROTOCOL`): P packings
-(default four of 400 discs, ``--particles``, ``--preparations``; seeds S, S + 1, ... for every
+(default eight of 400 discs, ``--particles``, ``--preparations``; seeds S, S + 1, ... for every
 evaluation: common random numbers, the differences between evaluations are free of
 packing-to-packing scatter) presheared at sigma_pre to a critical state (tau and height, up to
 8 strain), two snapshots of each, and from every snapshot the shear points at 0.2, 0.4, 0.6,

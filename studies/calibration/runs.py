@@ -37,11 +37,12 @@ class Mode:
     critical: dict = field(default_factory=dict)
 
 
-#: default: the pipeline's replicated test (four 400-disc packings of two snapshots, I = 1e-2,
-#: kappa_s = 1e3) with the yield-locus study's preshear budget of 8 strain; quick: the
-#: pipeline's quick test (three 64-disc packings of one snapshot, the shorter critical-state
-#: test), a chain check
-MODES = {"default": Mode("default", 400, 4, 2, 1e-2, 1e3, 8, {"max_strain": 8.0}),
+#: default: the pipeline's 400-disc packings of two snapshots (I = 1e-2, kappa_s = 1e3) with
+#: the yield-locus study's preshear budget of 8 strain, eight packings (four, the pipeline's,
+#: left the TiO2 start locus' cohesion at +-65 %, three of them critical; eight at +-22 %,
+#: docs/results.md section 9); quick: the pipeline's quick test (three 64-disc packings of
+#: one snapshot, the shorter critical-state test), a chain check
+MODES = {"default": Mode("default", 400, 8, 2, 1e-2, 1e3, 8, {"max_strain": 8.0}),
          "quick": Mode("quick", 64, 3, 1, 1e-2, 1e3, 4, dict(QUICK_CRITICAL))}
 
 
