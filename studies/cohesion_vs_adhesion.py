@@ -2,16 +2,15 @@
 
 ``python -m studies.cohesion_vs_adhesion [--quick] [--particles N] [--preparations P]
 [--snapshots K] [--max-strain E] [--seed S] [--workers N] [--scheduler ADDRESS] [--fresh]
---out DIR`` (options,
-ranges and exit statuses: ``--help`` and ``docs/cli.md``)
+--out DIR`` (options, ranges and exit statuses: ``--help`` and ``docs/cli.md``)
 
 The original study's key finding: the macroscopic cohesion tau_c follows the maximal
 microscopic attraction f_min. Here kc (0 ... 8e8 N/m at k1 = 1e8, k2 = 2e8 N/m) and f0
 (2 ... 20 nN) are varied; for each law one yield locus at sigma_pre = 3 kPa on the periodic
 shear cell by the replicated shear test with the protocol of ``studies.yield_locus``
 (:data:`studies.yield_locus.PROTOCOL`: P packings presheared to a critical state within
-8 strain, K snapshots each, points at 0.2-0.8 sigma_pre and the control, each after an unload at 0.1 of the shear
-rate and a rest of 10 t_c, sheared 0.3 and read over the window 0.15-0.3, tau_pre read by the
+8 strain, K snapshots each, points at 0.2-0.8 sigma_pre and the control, each after an unload
+at 0.1 of the shear rate and a rest of 10 t_c, sheared 0.3 and read over the window 0.15-0.3, tau_pre read by the
 same window on the continued preshears; every preparation and curve a stored run in
 ``OUT/runs``; the locus with the joint bootstrap over the
 packings, :func:`studies.pipeline.runs.evaluate_replicated`; default three 2,000-disc

@@ -225,9 +225,10 @@ def main(argv=None):
     payload = {
         "mode": mode.name, "target": {"cohesion": target[0], "phi": target[1],
                                       "sigma_pre": SIGMA_PRE},
-        "kc": kc, "k1": K1, "k2": K2, "kappa": kappa_of(kc), **{key: records[0]["spec"][key] for key in (
-            "particles", "preparations", "snapshots", "inertial", "kappa_s", "protocol",
-            "critical")},
+        "kc": kc, "k1": K1, "k2": K2, "kappa": kappa_of(kc),
+        **{key: records[0]["spec"][key] for key in ("particles", "preparations", "snapshots",
+                                                     "inertial", "kappa_s", "protocol",
+                                                     "critical")},
         "seed": options.seed, "budget": budget,
         "tolerance": options.tolerance, "stop": outcome.stop, "at_bound": outcome.at_bound,
         "converged": outcome.stop == "converged", "start": {"f0": start_x[0], "mu": start_x[1]},

@@ -39,6 +39,8 @@ def markdown(payload) -> str:
                          f"{r['error'][:60]} | - | - | - | - | {r['wall_seconds']:.0f} | "
                          f"{r['note']} |")
     reach = payload["reach"]
+    resolution = (f"Student-t over its {best['packings']} packings" if best["per_packing"] else
+                  "one packing: four shear points, two degrees of freedom")
     lines += ["", f"Best: #{best['index']}, f0 = {best['f0'] * 1e9:.3g} nN, mu = "
               f"{best['mu']:.3g}: cohesion {best['cohesion']:.0f} Pa "
               f"{_fmt_interval(best['cohesion_interval'])}, phi_lin {best['phi_lin']:.1f} deg "
@@ -61,8 +63,7 @@ def markdown(payload) -> str:
               f"Resolution: the best locus' 95 % half-widths are "
               f"{(best['cohesion_interval'][1] - best['cohesion_interval'][0]) / 2:.0f} Pa and "
               f"{(best['phi_lin_interval'][1] - best['phi_lin_interval'][0]) / 2:.1f} deg "
-              f"({'Student-t over its ' + str(best['packings']) + ' packings' if best['per_packing'] else 'one packing: four shear points, two degrees of freedom'}): "
-              f"a match within them says no more than that.", "",
+              f"({resolution}): a match within them says no more than that.", "",
               "Degeneracy: the same |f_min| (so, to first order, the same locus) follows from "
               "every (f0, kc) on the line f0 = (|f_min| - kappa F_N) / (1 + kappa):", "",
               "| kc [N/m] | kappa | f0 [nN] |", "|---|---|---|"]
