@@ -45,9 +45,7 @@ def packing_line(sigma, packing_tau, confidence: float = 0.95) -> dict:
     packing_tau = np.atleast_2d(np.asarray(packing_tau, dtype=float))
     if packing_tau.shape[0] < 2:
         return {**line_locus(sigma, packing_tau[0], confidence), "per_packing": False}
-    fits = [line_fit(sigma, tau) for tau in packing_tau]
-    slopes = np.array([float(fit.slope) for fit in fits])
-    intercepts = np.array([float(fit.intercept) for fit in fits])
+    slopes, intercepts = np.polyfit(sigma, packing_tau.T, 1)     # one line per packing
     n = slopes.size
     t = float(stats.t.ppf(0.5 + confidence / 2.0, n - 1))
     b, c = float(slopes.mean()), float(intercepts.mean())

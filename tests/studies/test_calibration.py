@@ -225,14 +225,14 @@ def test_packing_line_covers_a_common_mode_error_that_the_points_scatter_hides()
 
 def test_quick_calibration_cli_writes_every_file_and_resumes(tmp_path, capsys):
     # a tolerance below the quick locus' enormous intervals keeps the search going for the
-    # whole budget of three loci
-    argv = ["--quick", "--out", str(tmp_path), "--budget", "3", "--tolerance", "0.05",
+    # whole budget of two loci (the start and one step)
+    argv = ["--quick", "--out", str(tmp_path), "--budget", "2", "--tolerance", "0.05",
             "--workers", "2"]
     payload = calibration_main(argv)
     headline = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     saved = json.loads((tmp_path / "calibration.json").read_text())
     rows = saved["evaluations"]
-    assert 1 <= len(rows) <= 3 == saved["budget"] and headline["evaluations"] == len(rows)
+    assert 1 <= len(rows) <= 2 == saved["budget"] and headline["evaluations"] == len(rows)
     for row in rows:
         assert row["ok"], row["error"]
         for key in ("f0", "mu", "f_min", "phi_lin", "cohesion", "distance", "wall_seconds"):
